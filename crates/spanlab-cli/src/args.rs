@@ -1,0 +1,134 @@
+//! The command-line grammar (clap derive), kept apart from what the commands do.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+/// spanlab: a structural-health-monitoring workbench for bridge spans with tuned mass dampers.
+#[derive(Debug, Parser)]
+#[command(
+    name = "spanlab",
+    version,
+    about,
+    after_help = "Examples:\n  spanlab eigen --json\n  spanlab design\n  spanlab simulate --out out/paper.csv --set moving_mass.mass_kg=18\n  spanlab simulate --out out/dh.csv --tmd den-hartog --solver zoh --json\n  spanlab analyze out/paper.csv --json"
+)]
+pub struct Cli {
+    /// Options every command shares.
+    #[command(flatten)]
+    pub global: GlobalArgs,
+    /// The command.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Flags that mean the same thing for every command.
+#[derive(Debug, Args)]
+pub struct GlobalArgs {
+    /// Configuration file (default: ./workspace.toml if present, else the embedded defaults).
+    #[arg(long, global = true, value_name = "PATH")]
+    pub config: Option<PathBuf>,
+    /// Override a configuration field, e.g. --set moving_mass.mass_kg=18 or
+    /// --set tmds.0.position_m=3.1 (repeatable).
+    #[arg(long = "set", global = true, value_name = "KEY.PATH=VALUE")]
+    pub sets: Vec<String>,
+    /// Print a machine-readable JSON summary on stdout.
+    #[arg(long, global = true)]
+    pub json: bool,
+    /// Only errors on stderr.
+    #[arg(short, long, global = true, conflicts_with = "verbose")]
+    pub quiet: bool,
+    /// More detail on stderr.
+    #[arg(short, long, global = true)]
+    pub verbose: bool,
+}
+
+/// The commands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Simulate the configured crossing and write the acceleration channels as CSV.
+    #[command(after_help = "Example:\n  spanlab simulate --out out/paper.csv --solver default --tmd configured --json")]
+    Simulate(SimulateArgs),
+    /// Frozen-time eigen-analysis with and without the TMDs (mass optionally held on the span).
+    #[command(after_help = "Example:\n  spanlab eigen --mass-at-m 2.915 --json")]
+    Eigen(EigenArgs),
+    /// Optimal TMD parameters by the paper's Table 1 rules for the configured beam and TMD mass.
+    #[command(after_help = "Example:\n  spanlab design --json")]
+    Design,
+    /// Analyse acceleration records (CSV) for a split fundamental, i.e. a TMD at work.
+    #[command(after_help = "Examples:\n  spanlab analyze out/paper.csv\n  spanlab analyze rec.csv --fs 400 --unit g --f0-hz 9.8 --json")]
+    Analyze(AnalyzeArgs),
+}
+
+/// Which TMDs a simulation carries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum TmdChoice {
+    /// The TMDs of the configuration.
+    Configured,
+    /// A bare span.
+    None,
+    /// The configured TMDs' masses and positions, tuned by Den Hartog as in the paper's Table 3.
+    DenHartog,
+}
+
+/// Which solver.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum SolverChoice {
+    /// Converged Magnus-4 integrator of the time-varying system.
+    Default,
+    /// The paper's frozen-step scheme, solved exactly (matrix exponential).
+    Zoh,
+    /// The paper's own method (Laplace domain, Talbot inversion).
+    Paper,
+}
+
+/// `spanlab simulate`.
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// Output CSV: time_s, then acc_<station>_m_per_s2 per station, then each TMD's total acceleration.
+    #[arg(long, value_name = "FILE.csv")]
+    pub out: PathBuf,
+    /// Solver (default: the configuration's `solver.method`).
+    #[arg(long, value_enum)]
+    pub solver: Option<SolverChoice>,
+    /// TMDs to simulate with.
+    #[arg(long, value_enum, default_value_t = TmdChoice::Configured)]
+    pub tmd: TmdChoice,
+}
+
+/// `spanlab eigen`.
+#[derive(Debug, Args)]
+pub struct EigenArgs {
+    /// Hold the moving mass at this position (m from the entry support); default: no mass.
+    #[arg(long, value_name = "X")]
+    pub mass_at_m: Option<f64>,
+}
+
+/// Units of input acceleration columns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum UnitChoice {
+    /// m/s².
+    #[value(name = "m/s2")]
+    MPerS2,
+    /// Standard gravity, 9.80665 m/s².
+    G,
+}
+
+/// `spanlab analyze`.
+#[derive(Debug, Args)]
+pub struct AnalyzeArgs {
+    /// CSV files with a header row; a `time_s` column gives the time base.
+    #[arg(required = true, value_name = "FILE")]
+    pub files: Vec<PathBuf>,
+    /// Analyse only these channels (repeatable; default all).
+    #[arg(long = "channel", value_name = "NAME")]
+    pub channels: Vec<String>,
+    /// Bare span's expected fundamental in Hz (default: from the model of the configured beam).
+    #[arg(long, value_name = "F")]
+    pub f0_hz: Option<f64>,
+    /// Unit of the acceleration columns.
+    #[arg(long, value_enum, default_value_t = UnitChoice::MPerS2)]
+    pub unit: UnitChoice,
+    /// Sampling rate in Hz, for files without a `time_s` column.
+    #[arg(long, value_name = "HZ")]
+    pub fs: Option<f64>,
+}

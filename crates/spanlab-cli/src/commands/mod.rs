@@ -1,0 +1,25 @@
+//! What each command does, apart from its clap grammar.
+
+pub mod analyze;
+pub mod design;
+pub mod eigen;
+pub mod simulate;
+
+use crate::config::WorkspaceConfig;
+use crate::output::Log;
+
+/// What every command receives.
+pub struct Context {
+    /// The loaded, validated configuration.
+    pub cfg: WorkspaceConfig,
+    /// `--json` was given.
+    pub json: bool,
+    /// stderr logger.
+    pub log: Log,
+}
+
+/// Prints a JSON value on stdout.
+pub fn print_json(v: &serde_json::Value) -> anyhow::Result<()> {
+    println!("{}", serde_json::to_string_pretty(v)?);
+    Ok(())
+}

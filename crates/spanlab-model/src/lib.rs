@@ -1,0 +1,35 @@
+//! # spanlab-model
+//!
+//! The physical model of spanlab: a simply supported Bernoulli–Euler beam in N modes, any
+//! number of tuned mass dampers hung on it, and a heavy point mass sliding across it at
+//! constant speed (the paper in `shared/seeds/`, sections 3–5 and appendix B, with its
+//! misprints corrected as in DESIGN.md §3).
+//!
+//! Conventions: SI units, carried in field names; positions x in metres from the support
+//! where the mass enters (the mass is at x = v t); displacements positive downwards and
+//! measured from static equilibrium; modes mass-normalised (∫ρA φ_i φ_j dx = δ_ij).
+//!
+//! ```
+//! use spanlab_model::{Scenario, SolverOptions, simulate};
+//! let response = simulate(&Scenario::default(), &SolverOptions::default()).unwrap();
+//! assert_eq!(response.stations.len(), 2);
+//! ```
+
+pub mod beam;
+pub mod design;
+pub mod eigen;
+pub mod error;
+mod linalg;
+pub mod response;
+pub mod roughness;
+pub mod scenario;
+pub mod solver;
+pub mod system;
+
+pub use design::{DesignMethod, DesignRow, design_table};
+pub use eigen::{FrozenModes, frequency_trace, frozen_modes};
+pub use error::ModelError;
+pub use response::{Response, StationResponse, TmdResponse};
+pub use scenario::{Beam, EntrySide, LoadModel, MovingMass, Roughness, Scenario, Station, TimeGrid, Tmd};
+pub use solver::{InitialState, SolverKind, SolverOptions, simulate, simulate_from};
+pub use system::System;

@@ -1,0 +1,225 @@
+//! Simulation outputs: modal trajectories, station and TMD channels, energy.
+
+use serde::Serialize;
+
+use crate::scenario::Scenario;
+use crate::solver::{SolverKind, Trajectory};
+use crate::system::System;
+
+/// Response of the beam at one station.
+#[derive(Debug, Clone, Serialize)]
+pub struct StationResponse {
+    /// Station name.
+    pub name: String,
+    /// Position x in metres.
+    pub position_m: f64,
+    /// w(x, t) in metres (positive downwards).
+    pub displacement_m: Vec<f64>,
+    /// ẇ(x, t) in m/s.
+    pub velocity_m_per_s: Vec<f64>,
+    /// ẅ(x, t) in m/s².
+    pub acceleration_m_per_s2: Vec<f64>,
+}
+
+impl StationResponse {
+    /// The paper's energy metric Σ a² over the record, in (m/s²)².
+    pub fn energy_metric(&self) -> f64 {
+        self.acceleration_m_per_s2.iter().map(|a| a * a).sum()
+    }
+    /// Peak |a| in m/s².
+    pub fn max_abs_acceleration(&self) -> f64 {
+        max_abs(&self.acceleration_m_per_s2)
+    }
+}
+
+/// Response of one TMD.
+#[derive(Debug, Clone, Serialize)]
+pub struct TmdResponse {
+    /// TMD name.
+    pub name: String,
+    /// Attachment point x in metres.
+    pub position_m: f64,
+    /// u_r, displacement relative to the beam, in metres.
+    pub relative_displacement_m: Vec<f64>,
+    /// u̇_r in m/s.
+    pub relative_velocity_m_per_s: Vec<f64>,
+    /// ü_r in m/s².
+    pub relative_acceleration_m_per_s2: Vec<f64>,
+    /// Total displacement u = u_r + w(x_j) in metres.
+    pub total_displacement_m: Vec<f64>,
+    /// Total acceleration ü = ü_r + ẅ(x_j) in m/s² (what a sensor on the TMD reads).
+    pub total_acceleration_m_per_s2: Vec<f64>,
+    /// Contact force F_TMD = c u̇_r + k u_r in newtons (eq. 13).
+    pub contact_force_n: Vec<f64>,
+    /// E(t) = ∫₀ᵗ F_TMD ẇ(x_j) dτ in joules (eq. 12), trapezoidal on the output grid.
+    /// With w and u_r positive downwards, −E(t) is the energy the TMD has taken from the beam.
+    pub energy_flow_j: Vec<f64>,
+    /// Mechanical energy held by the TMD, ½ m u̇² + ½ k u_r², in joules.
+    pub stored_energy_j: Vec<f64>,
+    /// Energy dissipated in the TMD's dashpot, ∫ c u̇_r² dτ, in joules (trapezoidal).
+    pub dissipated_energy_j: Vec<f64>,
+}
+
+/// Everything a simulation produces, on the output grid.
+#[derive(Debug, Clone, Serialize)]
+pub struct Response {
+    /// Solver that produced the response.
+    pub solver: SolverKind,
+    /// Output times in seconds (t₀ = 0).
+    pub time_s: Vec<f64>,
+    /// Number of beam modes N.
+    pub n_modes: usize,
+    /// Generalised displacements `[time][dof]`, dof = [q_1 … q_N, u_r1 … u_rJ].
+    pub q: Vec<f64>,
+    /// Generalised velocities, same layout.
+    pub qd: Vec<f64>,
+    /// Generalised accelerations, same layout.
+    pub qdd: Vec<f64>,
+    /// Number of degrees of freedom N + J.
+    pub n_dof: usize,
+    /// Mass position x = v t in metres while it is on the span, NaN after.
+    pub mass_position_m: Vec<f64>,
+    /// Crossing time L/v in seconds.
+    pub crossing_time_s: f64,
+    /// Beam response per configured station.
+    pub stations: Vec<StationResponse>,
+    /// Response per TMD.
+    pub tmds: Vec<TmdResponse>,
+}
+
+fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |m, x| m.max(x.abs()))
+}
+
+fn cumulative_trapezoid(y: &[f64], dt: f64) -> Vec<f64> {
+    let mut out = Vec::with_capacity(y.len());
+    let mut acc = 0.0;
+    for (i, v) in y.iter().enumerate() {
+        if i > 0 {
+            acc += 0.5 * dt * (v + y[i - 1]);
+        }
+        out.push(acc);
+    }
+    out
+}
+
+impl Response {
+    pub(crate) fn from_trajectory(
+        scenario: &Scenario,
+        system: &System,
+        solver: SolverKind,
+        traj: Trajectory,
+    ) -> Self {
+        let n = system.n_dof();
+        let nm = system.n_modes();
+        let n_t = traj.time_s.len();
+        let field = |phi: &[f64], data: &[f64]| -> Vec<f64> {
+            (0..n_t)
+                .map(|k| system.beam_field(phi, &data[k * n..k * n + nm]))
+                .collect()
+        };
+        let stations = scenario
+            .stations
+            .iter()
+            .map(|s| {
+                let phi = system.modes.phi_at(s.position_m);
+                StationResponse {
+                    name: s.name.clone(),
+                    position_m: s.position_m,
+                    displacement_m: field(&phi, &traj.q),
+                    velocity_m_per_s: field(&phi, &traj.qd),
+                    acceleration_m_per_s2: field(&phi, &traj.qdd),
+                }
+            })
+            .collect();
+        let dt = scenario.time.dt_s;
+        let tmds = system
+            .tmds
+            .iter()
+            .enumerate()
+            .map(|(j, t)| {
+                let col = |d: &[f64]| -> Vec<f64> { (0..n_t).map(|k| d[k * n + nm + j]).collect() };
+                let ur = col(&traj.q);
+                let urd = col(&traj.qd);
+                let urdd = col(&traj.qdd);
+                let w = field(&t.phi, &traj.q);
+                let wd = field(&t.phi, &traj.qd);
+                let wdd = field(&t.phi, &traj.qdd);
+                let force: Vec<f64> = ur
+                    .iter()
+                    .zip(&urd)
+                    .map(|(u, ud)| t.damping_n_s_per_m * ud + t.stiffness_n_per_m * u)
+                    .collect();
+                let power: Vec<f64> = force.iter().zip(&wd).map(|(f, v)| f * v).collect();
+                let stored = (0..n_t)
+                    .map(|k| {
+                        let v = urd[k] + wd[k];
+                        0.5 * t.mass_kg * v * v + 0.5 * t.stiffness_n_per_m * ur[k] * ur[k]
+                    })
+                    .collect();
+                let diss_rate: Vec<f64> =
+                    urd.iter().map(|v| t.damping_n_s_per_m * v * v).collect();
+                TmdResponse {
+                    name: t.name.clone(),
+                    position_m: t.position_m,
+                    total_displacement_m: ur.iter().zip(&w).map(|(a, b)| a + b).collect(),
+                    total_acceleration_m_per_s2: urdd.iter().zip(&wdd).map(|(a, b)| a + b).collect(),
+                    relative_displacement_m: ur,
+                    relative_velocity_m_per_s: urd,
+                    relative_acceleration_m_per_s2: urdd,
+                    contact_force_n: force,
+                    energy_flow_j: cumulative_trapezoid(&power, dt),
+                    stored_energy_j: stored,
+                    dissipated_energy_j: cumulative_trapezoid(&diss_rate, dt),
+                }
+            })
+            .collect();
+        let t_b = system.crossing_time_s();
+        let mass_position_m = traj
+            .time_s
+            .iter()
+            .map(|&t| {
+                if t <= t_b {
+                    system.load.speed_m_per_s * t
+                } else {
+                    f64::NAN
+                }
+            })
+            .collect();
+        Self {
+            solver,
+            time_s: traj.time_s,
+            n_modes: nm,
+            q: traj.q,
+            qd: traj.qd,
+            qdd: traj.qdd,
+            n_dof: n,
+            mass_position_m,
+            crossing_time_s: t_b,
+            stations,
+            tmds,
+        }
+    }
+
+    /// One generalised coordinate over time (`dof` < N + J) from `q`, `qd` or `qdd`.
+    pub fn dof_series(&self, data: &[f64], dof: usize) -> Vec<f64> {
+        data.iter().skip(dof).step_by(self.n_dof).copied().collect()
+    }
+
+    /// Named acceleration channels in output order: stations, then each TMD's total
+    /// acceleration; names are `acc_<name>_m_per_s2`.
+    pub fn acceleration_channels(&self) -> Vec<(String, &[f64])> {
+        let mut out: Vec<(String, &[f64])> = self
+            .stations
+            .iter()
+            .map(|s| (format!("acc_{}_m_per_s2", s.name), s.acceleration_m_per_s2.as_slice()))
+            .collect();
+        out.extend(self.tmds.iter().map(|t| {
+            (
+                format!("acc_{}_m_per_s2", t.name),
+                t.total_acceleration_m_per_s2.as_slice(),
+            )
+        }));
+        out
+    }
+}

@@ -1,0 +1,388 @@
+//! Scenario types: the beam, its TMDs, the moving mass, roughness, time grid and stations.
+//!
+//! All fields are SI and carry their unit in the name. Positions `x` are measured from the
+//! support where the moving mass enters, so the mass is at `x = v t`. The defaults are the
+//! paper's Table 2 (5.83 m HEB 100 span, 27.8 kg TMD at 2.70 m tuned to 10.54 Hz, 27 kg mass
+//! at 0.33 m/s, 128 Hz).
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::ModelError;
+
+/// A complete simulation scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Scenario {
+    /// The simply supported Bernoulli–Euler beam.
+    pub beam: Beam,
+    /// Tuned mass dampers hung on the beam (any number, possibly none).
+    pub tmds: Vec<Tmd>,
+    /// The heavy point mass sliding across the span.
+    pub moving_mass: MovingMass,
+    /// Surface roughness under the moving mass.
+    pub roughness: Roughness,
+    /// Output time grid.
+    pub time: TimeGrid,
+    /// Named output stations on the beam.
+    pub stations: Vec<Station>,
+}
+
+impl Default for Scenario {
+    fn default() -> Self {
+        Self {
+            beam: Beam::default(),
+            tmds: vec![Tmd::default()],
+            moving_mass: MovingMass::default(),
+            roughness: Roughness::default(),
+            time: TimeGrid::default(),
+            stations: vec![
+                Station {
+                    name: "L1".into(),
+                    position_m: 2.70,
+                },
+                Station {
+                    name: "Q3".into(),
+                    position_m: 4.37,
+                },
+            ],
+        }
+    }
+}
+
+/// Simply supported Bernoulli–Euler beam, represented by its first `modes` sine modes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Beam {
+    /// Span length L in metres.
+    pub length_m: f64,
+    /// Young's modulus E in pascals.
+    pub youngs_modulus_pa: f64,
+    /// Second moment of area I in m⁴.
+    pub second_moment_m4: f64,
+    /// Density ρ in kg/m³.
+    pub density_kg_per_m3: f64,
+    /// Cross-section area A in m².
+    pub area_m2: f64,
+    /// Number of modes N kept (≥ 1).
+    pub modes: usize,
+    /// Modal damping ratios ξ_i, one per mode. Modes beyond the list are extended
+    /// stiffness-proportionally from the last entry: ξ_i = ξ_last ω_i / ω_last (the paper's
+    /// ξ₁ = 0.0021 and ξ₂ = 0.0084 follow exactly this rule).
+    pub damping_ratios: Vec<f64>,
+}
+
+impl Default for Beam {
+    fn default() -> Self {
+        Self {
+            length_m: 5.83,
+            youngs_modulus_pa: 198.5e9,
+            second_moment_m4: 450e-8,
+            density_kg_per_m3: 7650.0,
+            area_m2: 26e-4,
+            modes: 2,
+            damping_ratios: vec![0.0021, 0.0084],
+        }
+    }
+}
+
+/// A tuned mass damper: a mass on a spring and dashpot hung from the beam at `position_m`.
+///
+/// Give exactly one of `frequency_hz` and `stiffness_n_per_m`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Tmd {
+    /// Name used for output channels (`acc_<name>_m_per_s2`).
+    pub name: String,
+    /// Attachment point x in metres from the entry support.
+    pub position_m: f64,
+    /// TMD mass m in kg.
+    pub mass_kg: f64,
+    /// Spring stiffness k in N/m (alternative to `frequency_hz`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stiffness_n_per_m: Option<f64>,
+    /// Natural frequency √(k/m)/2π in Hz (alternative to `stiffness_n_per_m`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub frequency_hz: Option<f64>,
+    /// Damping ratio ξ = c / (2 m ω).
+    pub damping_ratio: f64,
+}
+
+impl Default for Tmd {
+    fn default() -> Self {
+        Self {
+            name: "tmd1".into(),
+            position_m: 2.70,
+            mass_kg: 27.8,
+            stiffness_n_per_m: Some(122.0e3),
+            frequency_hz: None,
+            damping_ratio: 0.0075,
+        }
+    }
+}
+
+impl Tmd {
+    /// Stiffness k in N/m, from whichever of stiffness or frequency was given.
+    pub fn stiffness(&self) -> f64 {
+        match (self.stiffness_n_per_m, self.frequency_hz) {
+            (Some(k), _) => k,
+            (None, Some(f)) => self.mass_kg * (2.0 * std::f64::consts::PI * f).powi(2),
+            (None, None) => 0.0,
+        }
+    }
+    /// Natural circular frequency ω = √(k/m) in rad/s.
+    pub fn omega_rad_per_s(&self) -> f64 {
+        (self.stiffness() / self.mass_kg).sqrt()
+    }
+    /// Viscous coefficient c = 2 ξ m ω in N·s/m.
+    pub fn damping_n_s_per_m(&self) -> f64 {
+        2.0 * self.damping_ratio * self.mass_kg * self.omega_rad_per_s()
+    }
+}
+
+/// How the moving load is modelled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum LoadModel {
+    /// A point mass: its inertia, Coriolis and centripetal terms enter M, C and K (the paper).
+    #[default]
+    Mass,
+    /// A moving force Mg only (no inertia): the classical Frýba problem.
+    Force,
+}
+
+/// Which physical support the mass enters at; positions are measured from that support.
+/// This orients drawings only: the physics is the same either way.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum EntrySide {
+    /// The mass enters at the left support.
+    #[default]
+    Left,
+    /// The mass enters at the right support (the paper measures from the right end).
+    Right,
+}
+
+/// The heavy point mass that slides across the span at constant speed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MovingMass {
+    /// Mass M in kg (0 disables the load).
+    pub mass_kg: f64,
+    /// Speed v in m/s (> 0).
+    pub speed_m_per_s: f64,
+    /// Support where the mass enters.
+    pub entry_side: EntrySide,
+    /// Gravitational acceleration g in m/s².
+    pub gravity_m_per_s2: f64,
+    /// Mass (default) or force model.
+    pub model: LoadModel,
+}
+
+impl Default for MovingMass {
+    fn default() -> Self {
+        Self {
+            mass_kg: 27.0,
+            speed_m_per_s: 0.33,
+            entry_side: EntrySide::Left,
+            gravity_m_per_s2: 9.81,
+            model: LoadModel::Mass,
+        }
+    }
+}
+
+/// Band-limited random roughness r(x) of the running surface.
+///
+/// r(x) = Σ_k a cos(κ_k x + θ_k) with `components` wavenumbers κ_k evenly spaced over
+/// [2π/λ_max, 2π/λ_min], equal amplitudes a = rms·√(2/K) (a flat displacement spectrum over
+/// the band, i.e. "nearly white" within it) and seeded random phases θ_k. r and r'' are exact.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Roughness {
+    /// RMS of r(x) in metres; 0 turns roughness off.
+    pub rms_m: f64,
+    /// Seed of the random phases.
+    pub seed: u64,
+    /// Shortest wavelength in metres.
+    pub wavelength_min_m: f64,
+    /// Longest wavelength in metres.
+    pub wavelength_max_m: f64,
+    /// Number of sinusoidal components K.
+    pub components: usize,
+}
+
+impl Default for Roughness {
+    fn default() -> Self {
+        Self {
+            rms_m: 0.0,
+            seed: 1,
+            wavelength_min_m: 0.02,
+            wavelength_max_m: 2.0,
+            components: 64,
+        }
+    }
+}
+
+/// The output time grid: from t = 0 (rest) over the crossing L/v and a free-vibration tail.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TimeGrid {
+    /// Output step Δt in seconds (default 1/128 s).
+    pub dt_s: f64,
+    /// Free vibration after the mass leaves, in seconds.
+    pub free_vibration_s: f64,
+}
+
+impl Default for TimeGrid {
+    fn default() -> Self {
+        Self {
+            dt_s: 1.0 / 128.0,
+            free_vibration_s: 3.0,
+        }
+    }
+}
+
+/// A named output station on the beam.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Station {
+    /// Station name, used in channel names (`acc_<name>_m_per_s2`).
+    pub name: String,
+    /// Position x in metres from the entry support.
+    pub position_m: f64,
+}
+
+fn positive(key: &str, v: f64) -> Result<(), ModelError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(ModelError::field(key, v, "must be a finite number > 0"))
+    }
+}
+
+fn non_negative(key: &str, v: f64) -> Result<(), ModelError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(ModelError::field(key, v, "must be a finite number >= 0"))
+    }
+}
+
+impl Scenario {
+    /// Checks every field for physical sense; the error names the key and the allowed range.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        let b = &self.beam;
+        positive("beam.length_m", b.length_m)?;
+        positive("beam.youngs_modulus_pa", b.youngs_modulus_pa)?;
+        positive("beam.second_moment_m4", b.second_moment_m4)?;
+        positive("beam.density_kg_per_m3", b.density_kg_per_m3)?;
+        positive("beam.area_m2", b.area_m2)?;
+        if b.modes == 0 || b.modes > 64 {
+            return Err(ModelError::field("beam.modes", b.modes, "must be between 1 and 64"));
+        }
+        if b.damping_ratios.is_empty() {
+            return Err(ModelError::field(
+                "beam.damping_ratios",
+                "[]",
+                "give at least one modal damping ratio, e.g. [0.0021, 0.0084]",
+            ));
+        }
+        for (i, z) in b.damping_ratios.iter().enumerate() {
+            if !(z.is_finite() && (0.0..1.0).contains(z)) {
+                return Err(ModelError::field(
+                    format!("beam.damping_ratios.{i}"),
+                    z,
+                    "must be in [0, 1) (underdamped modes)",
+                ));
+            }
+        }
+        for (j, t) in self.tmds.iter().enumerate() {
+            let key = |f: &str| format!("tmds.{j}.{f}");
+            if !(t.position_m.is_finite() && t.position_m > 0.0 && t.position_m < b.length_m) {
+                return Err(ModelError::field(
+                    key("position_m"),
+                    t.position_m,
+                    format!("a TMD must hang inside the span: 0 < x < {} m", b.length_m),
+                ));
+            }
+            positive(&key("mass_kg"), t.mass_kg)?;
+            match (t.stiffness_n_per_m, t.frequency_hz) {
+                (Some(_), Some(_)) => {
+                    return Err(ModelError::field(
+                        key("frequency_hz"),
+                        "both given",
+                        "give either `frequency_hz` or `stiffness_n_per_m`, not both",
+                    ));
+                }
+                (None, None) => {
+                    return Err(ModelError::field(
+                        key("frequency_hz"),
+                        "missing",
+                        "give `frequency_hz` (Hz) or `stiffness_n_per_m` (N/m)",
+                    ));
+                }
+                (Some(k), None) => positive(&key("stiffness_n_per_m"), k)?,
+                (None, Some(f)) => positive(&key("frequency_hz"), f)?,
+            }
+            if !(t.damping_ratio.is_finite() && (0.0..1.0).contains(&t.damping_ratio)) {
+                return Err(ModelError::field(
+                    key("damping_ratio"),
+                    t.damping_ratio,
+                    "must be in [0, 1)",
+                ));
+            }
+        }
+        let m = &self.moving_mass;
+        non_negative("moving_mass.mass_kg", m.mass_kg)?;
+        positive("moving_mass.speed_m_per_s", m.speed_m_per_s)?;
+        non_negative("moving_mass.gravity_m_per_s2", m.gravity_m_per_s2)?;
+        let r = &self.roughness;
+        non_negative("roughness.rms_m", r.rms_m)?;
+        if r.rms_m > 0.0 {
+            positive("roughness.wavelength_min_m", r.wavelength_min_m)?;
+            positive("roughness.wavelength_max_m", r.wavelength_max_m)?;
+            if r.wavelength_max_m <= r.wavelength_min_m {
+                return Err(ModelError::field(
+                    "roughness.wavelength_max_m",
+                    r.wavelength_max_m,
+                    "must exceed roughness.wavelength_min_m",
+                ));
+            }
+            if r.components == 0 {
+                return Err(ModelError::field("roughness.components", 0, "must be >= 1"));
+            }
+        }
+        positive("time.dt_s", self.time.dt_s)?;
+        non_negative("time.free_vibration_s", self.time.free_vibration_s)?;
+        let total = b.length_m / m.speed_m_per_s + self.time.free_vibration_s;
+        if total / self.time.dt_s > 5.0e7 {
+            return Err(ModelError::field(
+                "time.dt_s",
+                self.time.dt_s,
+                format!("{total:.1} s at this step is over 5e7 samples: use a larger step"),
+            ));
+        }
+        for (s, st) in self.stations.iter().enumerate() {
+            if !(st.position_m.is_finite() && (0.0..=b.length_m).contains(&st.position_m)) {
+                return Err(ModelError::field(
+                    format!("stations.{s}.position_m"),
+                    st.position_m,
+                    format!("a station must lie on the span: 0 <= x <= {} m", b.length_m),
+                ));
+            }
+            if st.name.is_empty() {
+                return Err(ModelError::field(format!("stations.{s}.name"), "\"\"", "give a name"));
+            }
+        }
+        Ok(())
+    }
+
+    /// Time the mass spends on the span, L/v, in seconds.
+    pub fn crossing_time_s(&self) -> f64 {
+        self.beam.length_m / self.moving_mass.speed_m_per_s
+    }
+
+    /// Total simulated time, L/v plus the free-vibration tail, in seconds.
+    pub fn duration_s(&self) -> f64 {
+        self.crossing_time_s() + self.time.free_vibration_s
+    }
+}

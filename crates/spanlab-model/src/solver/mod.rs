@@ -1,0 +1,186 @@
+//! Time integration of M(t) q̈ + C(t) q̇ + K(t) q = F(t) behind one interface.
+//!
+//! Three methods share the system assembly ([`crate::system`]) and the output grid
+//! t_k = k Δt, k = 0 … ⌈(L/v + t_free)/Δt⌉, starting from rest (or a given state) at t = 0:
+//!
+//! - [`SolverKind::Default`]: a fourth-order Magnus integrator of the true, continuously
+//!   time-varying system (two Gauss–Legendre points per sub-step, the exponential applied by
+//!   a scaled Taylor series), with the mass leaving exactly at t = L/v. It integrates
+//!   e = q − z_s, the departure from the quasi-static deflection z_s = K₀⁻¹ M g φ(v t), whose
+//!   forcing is tiny and smooth; that forcing is integrated exactly against the step's
+//!   exponential (φ-functions). Its accuracy is set by [`SolverOptions::substeps`]: at the
+//!   automatic ⌈ω_max Δt⌉ sub-steps (2 for the paper case), halving the step changes the
+//!   accelerations by about 1.5e-7 of their peak.
+//! - [`SolverKind::Zoh`]: the paper's frozen-step physics (Algorithm A1: advance t, evaluate
+//!   M, C, K, F with the mass at x = v t, no mass once t ≥ L/v, hold them over the step),
+//!   solved exactly by a matrix exponential.
+//! - [`SolverKind::Paper`]: the same frozen steps solved as the paper does: the Laplace-domain
+//!   system (eq. 11) inverted at t = Δt by Talbot's method, in f64 complex arithmetic.
+
+mod magnus;
+mod talbot;
+mod zoh;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::ModelError;
+use crate::response::Response;
+use crate::scenario::Scenario;
+use crate::system::System;
+
+/// Which integration method to use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum SolverKind {
+    /// Converged Magnus-4 integrator of the continuously time-varying system.
+    #[default]
+    Default,
+    /// Frozen-step (zero-order-hold) matrix exponential: the paper's scheme, solved exactly.
+    Zoh,
+    /// The paper's own method: frozen steps, Laplace domain, Talbot inversion.
+    Paper,
+}
+
+impl std::str::FromStr for SolverKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "default" => Ok(Self::Default),
+            "zoh" => Ok(Self::Zoh),
+            "paper" => Ok(Self::Paper),
+            other => Err(format!(
+                "unknown solver `{other}`: use one of default, zoh, paper"
+            )),
+        }
+    }
+}
+
+/// Solver settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SolverOptions {
+    /// Method.
+    pub method: SolverKind,
+    /// Magnus sub-steps per output step for the default solver; 0 picks ⌈ω_max Δt⌉ (at most
+    /// one radian of the fastest mode per sub-step). Error falls as substeps⁻⁴, cost rises
+    /// linearly: for the paper case 1 sub-step changes by 3e-6 of peak on halving, 2 by
+    /// 1.5e-7, 4 by 9e-9.
+    pub substeps: usize,
+    /// Talbot contour nodes for the `paper` solver; 0 picks 20 (more for stiff systems, up to
+    /// 28, past which double precision cannot hold 1e-9).
+    pub talbot_nodes: usize,
+}
+
+impl Default for SolverOptions {
+    fn default() -> Self {
+        Self {
+            method: SolverKind::Default,
+            substeps: 0,
+            talbot_nodes: 0,
+        }
+    }
+}
+
+impl SolverOptions {
+    /// Options for one method with its automatic accuracy settings.
+    pub fn with_method(method: SolverKind) -> Self {
+        Self {
+            method,
+            ..Self::default()
+        }
+    }
+}
+
+/// A state to start from instead of rest: q and q̇ for all N + J degrees of freedom.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InitialState {
+    /// Generalised displacements [q_1 … q_N, u_r1 … u_rJ].
+    pub q: Vec<f64>,
+    /// Generalised velocities.
+    pub qd: Vec<f64>,
+}
+
+/// Raw trajectories on the output grid, row-major `[time][dof]`.
+#[derive(Debug, Clone)]
+pub(crate) struct Trajectory {
+    pub time_s: Vec<f64>,
+    pub q: Vec<f64>,
+    pub qd: Vec<f64>,
+    pub qdd: Vec<f64>,
+}
+
+impl Trajectory {
+    fn new(n_t: usize, n: usize, dt: f64) -> Self {
+        Self {
+            time_s: (0..n_t).map(|k| k as f64 * dt).collect(),
+            q: vec![0.0; n_t * n],
+            qd: vec![0.0; n_t * n],
+            qdd: vec![0.0; n_t * n],
+        }
+    }
+}
+
+/// Number of steps after t = 0: the paper's `while t < t_b + t_f: t += dt`.
+pub(crate) fn step_count(duration_s: f64, dt_s: f64) -> usize {
+    ((duration_s / dt_s) - 1e-9).ceil().max(0.0) as usize
+}
+
+/// Simulates the scenario from rest.
+pub fn simulate(scenario: &Scenario, options: &SolverOptions) -> Result<Response, ModelError> {
+    simulate_from(scenario, options, None)
+}
+
+/// Simulates the scenario from `initial` (rest when None).
+pub fn simulate_from(
+    scenario: &Scenario,
+    options: &SolverOptions,
+    initial: Option<&InitialState>,
+) -> Result<Response, ModelError> {
+    let system = System::new(scenario)?;
+    let n = system.n_dof();
+    let (q0, qd0) = match initial {
+        Some(s) => {
+            if s.q.len() != n || s.qd.len() != n {
+                return Err(ModelError::InitialState {
+                    expected: n,
+                    got: s.q.len().min(s.qd.len()),
+                });
+            }
+            (s.q.clone(), s.qd.clone())
+        }
+        None => (vec![0.0; n], vec![0.0; n]),
+    };
+    let dt = scenario.time.dt_s;
+    let steps = step_count(scenario.duration_s(), dt);
+    let mut traj = Trajectory::new(steps + 1, n, dt);
+    traj.q[..n].copy_from_slice(&q0);
+    traj.qd[..n].copy_from_slice(&qd0);
+    match options.method {
+        SolverKind::Default => magnus::run(&system, dt, steps, options.substeps, &mut traj)?,
+        SolverKind::Zoh => zoh::run(&system, dt, steps, &mut traj)?,
+        SolverKind::Paper => talbot::run(&system, dt, steps, options.talbot_nodes, &mut traj)?,
+    }
+    Ok(Response::from_trajectory(scenario, &system, options.method, traj))
+}
+
+/// Initial acceleration at t = 0 for the continuous model (mass at x = 0 if the load is on).
+pub(crate) fn initial_acceleration(
+    system: &System,
+    traj: &mut Trajectory,
+    frozen_paper_rule: bool,
+) -> Result<(), ModelError> {
+    let n = system.n_dof();
+    let mut mats = system.matrices();
+    let x = if frozen_paper_rule {
+        (0.0 < system.crossing_time_s()).then_some(0.0)
+    } else {
+        system.mass_position_m(0.0)
+    };
+    system.assemble(x, &mut mats);
+    let mut ws = crate::system::StateWork::new(n);
+    let (q, rest) = (&traj.q[..n], &traj.qd[..n]);
+    let mut qdd = vec![0.0; n];
+    system.acceleration(&mats, q, rest, &mut qdd, &mut ws, 0.0)?;
+    traj.qdd[..n].copy_from_slice(&qdd);
+    Ok(())
+}

@@ -1,0 +1,70 @@
+//! The paper's frozen-step scheme solved exactly with a matrix exponential.
+
+use crate::error::ModelError;
+use crate::linalg::{self, ExpScratch};
+use crate::system::{StateWork, System};
+
+use super::{Trajectory, initial_acceleration};
+
+/// Mass position under Algorithm A1's rule: on the span (at x = v t) only while t < L/v.
+pub(crate) fn frozen_position(system: &System, t: f64) -> Option<f64> {
+    (system.load.mass_kg > 0.0 && t < system.crossing_time_s())
+        .then(|| system.load.speed_m_per_s * t)
+}
+
+pub(crate) fn run(
+    system: &System,
+    dt: f64,
+    steps: usize,
+    traj: &mut Trajectory,
+) -> Result<(), ModelError> {
+    let n = system.n_dof();
+    let dim = 2 * n + 1;
+    let mut mats = system.matrices();
+    let mut state = StateWork::new(n);
+    let mut a = vec![0.0; dim * dim];
+    let mut exp = ExpScratch::new(dim);
+    initial_acceleration(system, traj, true)?;
+
+    system.assemble(None, &mut mats);
+    system.state_matrix(&mats, &mut a, &mut state, 0.0)?;
+    a.iter_mut().for_each(|v| *v *= dt);
+    let free_prop = linalg::expm(&a, dim);
+
+    let mut y = vec![0.0; dim];
+    for i in 0..n {
+        y[i] = system.scale[i] * traj.q[i];
+        y[n + i] = traj.qd[i];
+    }
+    y[2 * n] = 1.0;
+    let mut tmp = vec![0.0; dim];
+    let mut qdd = vec![0.0; n];
+    for k in 0..steps {
+        let t = (k + 1) as f64 * dt;
+        let x = frozen_position(system, t);
+        system.assemble(x, &mut mats);
+        if x.is_some() {
+            system.state_matrix(&mats, &mut a, &mut state, t)?;
+            a.iter_mut().for_each(|v| *v *= dt);
+            linalg::expm_action(&a, dim, &mut y, &mut exp);
+        } else {
+            linalg::matvec(&free_prop, &y, &mut tmp, dim);
+            y.copy_from_slice(&tmp);
+        }
+        let row = (k + 1) * n;
+        for i in 0..n {
+            traj.q[row + i] = y[i] / system.scale[i];
+            traj.qd[row + i] = y[n + i];
+        }
+        system.acceleration(
+            &mats,
+            &traj.q[row..row + n],
+            &traj.qd[row..row + n],
+            &mut qdd,
+            &mut state,
+            t,
+        )?;
+        traj.qdd[row..row + n].copy_from_slice(&qdd);
+    }
+    Ok(())
+}

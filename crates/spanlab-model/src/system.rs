@@ -1,0 +1,412 @@
+//! Assembly of M(t), C(t), K(t), F(t) for N beam modes and J TMDs (DESIGN.md §3).
+//!
+//! Degrees of freedom: `[q_1 … q_N, u_r1 … u_rJ]`, the beam's modal coordinates followed by
+//! each TMD's displacement relative to the beam. The TMD rows are kept multiplied by m_j, so
+//! that M, C and K are symmetric; this is the paper's eq. (8) with its TMD rows scaled by m_j,
+//! which leaves the solution unchanged. Displacements are positive downwards (the load Mg is
+//! positive) and measured from static equilibrium under self-weight.
+
+use crate::beam::Modes;
+use crate::error::ModelError;
+use crate::linalg;
+use crate::roughness::Profile;
+use crate::scenario::{LoadModel, Scenario};
+
+/// A TMD's parameters, resolved to SI coefficients.
+#[derive(Debug, Clone)]
+pub struct TmdParams {
+    /// Channel name.
+    pub name: String,
+    /// Attachment point x in metres.
+    pub position_m: f64,
+    /// Mass m in kg.
+    pub mass_kg: f64,
+    /// Stiffness k in N/m.
+    pub stiffness_n_per_m: f64,
+    /// Viscous coefficient c in N·s/m.
+    pub damping_n_s_per_m: f64,
+    /// φ_i(x_j) for all modes.
+    pub phi: Vec<f64>,
+}
+
+/// The moving load's parameters.
+#[derive(Debug, Clone)]
+pub struct MovingLoad {
+    /// Mass M in kg.
+    pub mass_kg: f64,
+    /// Speed v in m/s.
+    pub speed_m_per_s: f64,
+    /// g in m/s².
+    pub gravity_m_per_s2: f64,
+    /// Mass or force model.
+    pub model: LoadModel,
+    /// Roughness under the load.
+    pub profile: Profile,
+}
+
+/// Second-order matrices of the frozen system, n×n row-major, plus mode-shape scratch.
+#[derive(Debug, Clone)]
+pub struct Matrices {
+    /// Number of degrees of freedom n = N + J.
+    pub n: usize,
+    /// Mass matrix M.
+    pub m: Vec<f64>,
+    /// Damping matrix C.
+    pub c: Vec<f64>,
+    /// Stiffness matrix K.
+    pub k: Vec<f64>,
+    /// Load vector F.
+    pub f: Vec<f64>,
+    pub(crate) phi: Vec<f64>,
+    pub(crate) dphi: Vec<f64>,
+    pub(crate) ddphi: Vec<f64>,
+}
+
+impl Matrices {
+    /// Zeroed matrices for `n` degrees of freedom of which `modes` are beam modes.
+    pub fn new(n: usize, modes: usize) -> Self {
+        Self {
+            n,
+            m: vec![0.0; n * n],
+            c: vec![0.0; n * n],
+            k: vec![0.0; n * n],
+            f: vec![0.0; n],
+            phi: vec![0.0; modes],
+            dphi: vec![0.0; modes],
+            ddphi: vec![0.0; modes],
+        }
+    }
+}
+
+/// The assembled beam–TMD–moving-mass system.
+#[derive(Debug, Clone)]
+pub struct System {
+    /// Beam modes.
+    pub modes: Modes,
+    /// TMDs.
+    pub tmds: Vec<TmdParams>,
+    /// Moving load.
+    pub load: MovingLoad,
+    /// Span length L in metres.
+    pub length_m: f64,
+    /// Scale s_k used to balance the state: ω_i for modes, √(k_j/m_j) for TMDs (rad/s).
+    pub(crate) scale: Vec<f64>,
+}
+
+impl System {
+    /// Validates the scenario and resolves it into coefficients.
+    pub fn new(s: &Scenario) -> Result<Self, ModelError> {
+        s.validate()?;
+        let modes = Modes::new(&s.beam);
+        let tmds: Vec<TmdParams> = s
+            .tmds
+            .iter()
+            .map(|t| TmdParams {
+                name: t.name.clone(),
+                position_m: t.position_m,
+                mass_kg: t.mass_kg,
+                stiffness_n_per_m: t.stiffness(),
+                damping_n_s_per_m: t.damping_n_s_per_m(),
+                phi: modes.phi_at(t.position_m),
+            })
+            .collect();
+        let mut scale: Vec<f64> = modes.omega_rad_per_s().to_vec();
+        scale.extend(
+            tmds.iter()
+                .map(|t| (t.stiffness_n_per_m / t.mass_kg).sqrt()),
+        );
+        Ok(Self {
+            load: MovingLoad {
+                mass_kg: s.moving_mass.mass_kg,
+                speed_m_per_s: s.moving_mass.speed_m_per_s,
+                gravity_m_per_s2: s.moving_mass.gravity_m_per_s2,
+                model: s.moving_mass.model,
+                profile: Profile::new(&s.roughness),
+            },
+            length_m: s.beam.length_m,
+            modes,
+            tmds,
+            scale,
+        })
+    }
+
+    /// Number of beam modes N.
+    pub fn n_modes(&self) -> usize {
+        self.modes.len()
+    }
+
+    /// Number of degrees of freedom N + J.
+    pub fn n_dof(&self) -> usize {
+        self.modes.len() + self.tmds.len()
+    }
+
+    /// Crossing time L/v in seconds.
+    pub fn crossing_time_s(&self) -> f64 {
+        self.length_m / self.load.speed_m_per_s
+    }
+
+    /// Fresh matrices sized for this system.
+    pub fn matrices(&self) -> Matrices {
+        Matrices::new(self.n_dof(), self.n_modes())
+    }
+
+    /// Assembles M, C, K, F with the moving mass at `mass_at_m` (None: no mass on the span).
+    pub fn assemble(&self, mass_at_m: Option<f64>, out: &mut Matrices) {
+        let n = self.n_dof();
+        let nm = self.n_modes();
+        out.m.iter_mut().for_each(|v| *v = 0.0);
+        out.c.iter_mut().for_each(|v| *v = 0.0);
+        out.k.iter_mut().for_each(|v| *v = 0.0);
+        out.f.iter_mut().for_each(|v| *v = 0.0);
+        let omega = self.modes.omega_rad_per_s();
+        let zeta = self.modes.damping_ratios();
+        for i in 0..nm {
+            out.m[i * n + i] = 1.0;
+            out.c[i * n + i] = 2.0 * zeta[i] * omega[i];
+            out.k[i * n + i] = omega[i] * omega[i];
+        }
+        for (j, t) in self.tmds.iter().enumerate() {
+            let r = nm + j;
+            for a in 0..nm {
+                for b in 0..nm {
+                    out.m[a * n + b] += t.mass_kg * t.phi[a] * t.phi[b];
+                }
+                out.m[a * n + r] = t.mass_kg * t.phi[a];
+                out.m[r * n + a] = t.mass_kg * t.phi[a];
+            }
+            out.m[r * n + r] = t.mass_kg;
+            out.c[r * n + r] = t.damping_n_s_per_m;
+            out.k[r * n + r] = t.stiffness_n_per_m;
+        }
+        let Some(x) = mass_at_m else { return };
+        let ld = &self.load;
+        if ld.mass_kg == 0.0 {
+            return;
+        }
+        self.modes
+            .shapes_at(x, &mut out.phi, &mut out.dphi, &mut out.ddphi);
+        let v = ld.speed_m_per_s;
+        let mm = ld.mass_kg;
+        let r_dd = if ld.profile.is_off() {
+            0.0
+        } else {
+            ld.profile.r_dd(x)
+        };
+        let load = mm * ld.gravity_m_per_s2 - mm * v * v * r_dd;
+        for a in 0..nm {
+            out.f[a] = load * out.phi[a];
+        }
+        if ld.model == LoadModel::Mass {
+            for a in 0..nm {
+                for b in 0..nm {
+                    out.m[a * n + b] += mm * out.phi[a] * out.phi[b];
+                    out.c[a * n + b] += 2.0 * mm * v * out.phi[a] * out.dphi[b];
+                    out.k[a * n + b] += mm * v * v * out.phi[a] * out.ddphi[b];
+                }
+            }
+        }
+    }
+
+    /// The quasi-static part z_s = K₀⁻¹ F_g(x) of the response to the mass's weight at x = v t
+    /// and its exact time derivatives, for the modal dofs (zero for the TMD dofs), with
+    /// K₀ = diag(ω_i²) and F_g = M g φ(x). Uses `mats`' mode-shape scratch, which
+    /// [`System::assemble`] has filled for the same x.
+    pub(crate) fn quasi_static(
+        &self,
+        mats: &Matrices,
+        z: &mut [f64],
+        zd: &mut [f64],
+        zdd: &mut [f64],
+    ) {
+        let ld = &self.load;
+        let w = ld.mass_kg * ld.gravity_m_per_s2;
+        let v = ld.speed_m_per_s;
+        z.iter_mut().for_each(|e| *e = 0.0);
+        zd.iter_mut().for_each(|e| *e = 0.0);
+        zdd.iter_mut().for_each(|e| *e = 0.0);
+        for (i, om) in self.modes.omega_rad_per_s().iter().enumerate() {
+            let c = w / (om * om);
+            z[i] = c * mats.phi[i];
+            zd[i] = c * v * mats.dphi[i];
+            zdd[i] = c * v * v * mats.ddphi[i];
+        }
+    }
+
+    /// Position of the mass on the continuous-time model: Some(v t) for 0 ≤ t ≤ L/v.
+    pub fn mass_position_m(&self, t_s: f64) -> Option<f64> {
+        let x = self.load.speed_m_per_s * t_s;
+        (t_s >= 0.0 && x <= self.length_m).then_some(x)
+    }
+
+    /// Beam displacement-like field Σ φ_i(x) z_i for a modal vector z (the first N entries).
+    pub fn beam_field(&self, phi: &[f64], z: &[f64]) -> f64 {
+        phi.iter().zip(z).map(|(p, q)| p * q).sum()
+    }
+}
+
+/// Workspace for turning [`Matrices`] into a first-order, balanced, augmented state matrix.
+///
+/// The state is y = [s ⊙ q; q̇; 1] (dimension 2n + 1) with s the balancing scale, so that
+/// ẏ = Ã y with Ã = [[0, S, 0], [−M⁻¹K S⁻¹, −M⁻¹C, M⁻¹F], [0, 0, 0]]; its norm is about the
+/// highest circular frequency, which keeps the exponential well conditioned.
+#[derive(Debug, Clone)]
+pub(crate) struct StateWork {
+    chol: Vec<f64>,
+    col: Vec<f64>,
+}
+
+impl StateWork {
+    pub(crate) fn new(n: usize) -> Self {
+        Self {
+            chol: vec![0.0; n * n],
+            col: vec![0.0; n],
+        }
+    }
+}
+
+impl System {
+    /// Writes Ã (see [`StateWork`]) into `a`, (2n+1)² row-major.
+    pub(crate) fn state_matrix(
+        &self,
+        mats: &Matrices,
+        a: &mut [f64],
+        ws: &mut StateWork,
+        time_s: f64,
+    ) -> Result<(), ModelError> {
+        macro_rules! fixed {
+            ($($d:literal)*) => {
+                match mats.n {
+                    $($d => self.state_matrix_fixed::<$d>(mats, a, time_s),)*
+                    _ => self.state_matrix_dyn(mats, a, ws, time_s),
+                }
+            };
+        }
+        fixed!(1 2 3 4 5 6 7 8)
+    }
+
+    fn state_matrix_fixed<const N: usize>(
+        &self,
+        mats: &Matrices,
+        a: &mut [f64],
+        time_s: f64,
+    ) -> Result<(), ModelError> {
+        let dim = 2 * N + 1;
+        a[..dim * dim].iter_mut().for_each(|v| *v = 0.0);
+        let mut l = [0.0f64; 64];
+        l[..N * N].copy_from_slice(&mats.m[..N * N]);
+        if !linalg::cholesky(&mut l[..N * N], N) {
+            return Err(ModelError::SingularMass { time_s });
+        }
+        let solve = |b: &mut [f64; N]| {
+            for i in 0..N {
+                let mut s = b[i];
+                for k in 0..i {
+                    s -= l[i * N + k] * b[k];
+                }
+                b[i] = s / l[i * N + i];
+            }
+            for i in (0..N).rev() {
+                let mut s = b[i];
+                for k in i + 1..N {
+                    s -= l[k * N + i] * b[k];
+                }
+                b[i] = s / l[i * N + i];
+            }
+        };
+        for i in 0..N {
+            a[i * dim + N + i] = self.scale[i];
+        }
+        for j in 0..N {
+            let mut col = [0.0f64; N];
+            for i in 0..N {
+                col[i] = mats.k[i * N + j];
+            }
+            solve(&mut col);
+            let inv_s = 1.0 / self.scale[j];
+            for i in 0..N {
+                a[(N + i) * dim + j] = -col[i] * inv_s;
+            }
+            for i in 0..N {
+                col[i] = mats.c[i * N + j];
+            }
+            solve(&mut col);
+            for i in 0..N {
+                a[(N + i) * dim + N + j] = -col[i];
+            }
+        }
+        let mut col = [0.0f64; N];
+        col.copy_from_slice(&mats.f[..N]);
+        solve(&mut col);
+        for i in 0..N {
+            a[(N + i) * dim + 2 * N] = col[i];
+        }
+        Ok(())
+    }
+
+    fn state_matrix_dyn(
+        &self,
+        mats: &Matrices,
+        a: &mut [f64],
+        ws: &mut StateWork,
+        time_s: f64,
+    ) -> Result<(), ModelError> {
+        let n = mats.n;
+        let dim = 2 * n + 1;
+        a[..dim * dim].iter_mut().for_each(|v| *v = 0.0);
+        ws.chol.copy_from_slice(&mats.m);
+        if !linalg::cholesky(&mut ws.chol, n) {
+            return Err(ModelError::SingularMass { time_s });
+        }
+        for i in 0..n {
+            a[i * dim + n + i] = self.scale[i];
+        }
+        for j in 0..n {
+            for i in 0..n {
+                ws.col[i] = mats.k[i * n + j];
+            }
+            linalg::chol_solve(&ws.chol, n, &mut ws.col);
+            for i in 0..n {
+                a[(n + i) * dim + j] = -ws.col[i] / self.scale[j];
+            }
+            for i in 0..n {
+                ws.col[i] = mats.c[i * n + j];
+            }
+            linalg::chol_solve(&ws.chol, n, &mut ws.col);
+            for i in 0..n {
+                a[(n + i) * dim + n + j] = -ws.col[i];
+            }
+        }
+        ws.col.copy_from_slice(&mats.f);
+        linalg::chol_solve(&ws.chol, n, &mut ws.col);
+        for i in 0..n {
+            a[(n + i) * dim + 2 * n] = ws.col[i];
+        }
+        Ok(())
+    }
+
+    /// q̈ = M⁻¹ (F − C q̇ − K q), written into `qdd`.
+    pub(crate) fn acceleration(
+        &self,
+        mats: &Matrices,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &mut [f64],
+        ws: &mut StateWork,
+        time_s: f64,
+    ) -> Result<(), ModelError> {
+        let n = mats.n;
+        ws.chol.copy_from_slice(&mats.m);
+        if !linalg::cholesky(&mut ws.chol, n) {
+            return Err(ModelError::SingularMass { time_s });
+        }
+        for i in 0..n {
+            let mut s = mats.f[i];
+            for j in 0..n {
+                s -= mats.c[i * n + j] * qd[j] + mats.k[i * n + j] * q[j];
+            }
+            qdd[i] = s;
+        }
+        linalg::chol_solve(&ws.chol, n, qdd);
+        Ok(())
+    }
+}
