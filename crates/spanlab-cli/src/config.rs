@@ -104,7 +104,9 @@ pub fn load(config: Option<&Path>, sets: &[String]) -> Result<(WorkspaceConfig, 
 /// Parses a `--set` value as TOML (number, boolean, array, quoted string), else as a bare string.
 fn parse_value(raw: &str) -> toml::Value {
     match toml::from_str::<toml::Table>(&format!("v = {raw}")) {
-        Ok(mut t) => t.remove("v").unwrap_or_else(|| toml::Value::String(raw.into())),
+        Ok(mut t) => t
+            .remove("v")
+            .unwrap_or_else(|| toml::Value::String(raw.into())),
         Err(_) => toml::Value::String(raw.to_string()),
     }
 }
@@ -154,7 +156,10 @@ pub fn apply_set(root: &mut toml::Value, spec: &str) -> Result<()> {
                 }
                 &mut a[idx]
             }
-            _ => bail!("`{}` is a value, not a table: it has no field `{key}`", keys[..i].join(".")),
+            _ => bail!(
+                "`{}` is a value, not a table: it has no field `{key}`",
+                keys[..i].join(".")
+            ),
         };
     }
     Ok(())
@@ -186,6 +191,16 @@ mod tests {
         assert_eq!(cfg.tmds[0].position_m, 3.1);
         assert_eq!(cfg.tmds[0].frequency_hz, Some(10.0));
         assert_eq!(cfg.tmds[0].stiffness_n_per_m, None);
+    }
+
+    #[test]
+    fn a_tmd_given_by_frequency_alone_parses() {
+        let cfg: WorkspaceConfig = toml::from_str(
+            "[[tmds]]\nposition_m = 2.0\nmass_kg = 10.0\nfrequency_hz = 9.0\ndamping_ratio = 0.05\n",
+        )
+        .expect("parses");
+        assert_eq!(cfg.tmds[0].stiffness_n_per_m, None);
+        assert!(cfg.scenario().validate().is_ok());
     }
 
     #[test]

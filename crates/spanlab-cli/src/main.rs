@@ -32,7 +32,6 @@ fn main() -> std::process::ExitCode {
             Command::Simulate(a) => commands::simulate::run(&ctx, a),
             Command::Eigen(a) => commands::eigen::run(&ctx, a),
             Command::Design => commands::design::run(&ctx),
-            Command::Analyze(a) => commands::analyze::run(&ctx, a),
         }
     })();
     match result {

@@ -28,10 +28,7 @@ pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<()>
         let mut w = std::io::BufWriter::new(file);
         fill(&mut w)?;
         w.flush()?;
-        w.into_inner()
-            .map_err(|e| e.into_error())?
-            .sync_all()
-            .ok();
+        w.into_inner().map_err(|e| e.into_error())?.sync_all().ok();
         Ok(())
     })();
     match result {

@@ -36,7 +36,10 @@ pub fn frozen_modes(
         return Err(ModelError::field(
             "mass_at_m",
             x,
-            format!("the mass must be on the span: 0 <= x <= {} m", system.length_m),
+            format!(
+                "the mass must be on the span: 0 <= x <= {} m",
+                system.length_m
+            ),
         ));
     }
     frozen_modes_of(&system, mass_at_m)

@@ -16,7 +16,9 @@ pub enum ModelError {
         reason: String,
     },
     /// The mass matrix lost positive definiteness (should not happen for valid input).
-    #[error("the mass matrix is not positive definite at t = {time_s} s: check masses and mode count")]
+    #[error(
+        "the mass matrix is not positive definite at t = {time_s} s: check masses and mode count"
+    )]
     SingularMass {
         /// Time of the failure in seconds.
         time_s: f64,

@@ -15,6 +15,9 @@
 //! assert_eq!(response.stations.len(), 2);
 //! ```
 
+// Dense kernels index several arrays with one loop variable; iterator chains would obscure them.
+#![allow(clippy::needless_range_loop)]
+
 pub mod beam;
 pub mod design;
 pub mod eigen;
@@ -30,6 +33,8 @@ pub use design::{DesignMethod, DesignRow, design_table};
 pub use eigen::{FrozenModes, frequency_trace, frozen_modes};
 pub use error::ModelError;
 pub use response::{Response, StationResponse, TmdResponse};
-pub use scenario::{Beam, EntrySide, LoadModel, MovingMass, Roughness, Scenario, Station, TimeGrid, Tmd};
+pub use scenario::{
+    Beam, EntrySide, LoadModel, MovingMass, Roughness, Scenario, Station, TimeGrid, Tmd,
+};
 pub use solver::{InitialState, SolverKind, SolverOptions, simulate, simulate_from};
 pub use system::System;

@@ -157,13 +157,16 @@ impl Response {
                         0.5 * t.mass_kg * v * v + 0.5 * t.stiffness_n_per_m * ur[k] * ur[k]
                     })
                     .collect();
-                let diss_rate: Vec<f64> =
-                    urd.iter().map(|v| t.damping_n_s_per_m * v * v).collect();
+                let diss_rate: Vec<f64> = urd.iter().map(|v| t.damping_n_s_per_m * v * v).collect();
                 TmdResponse {
                     name: t.name.clone(),
                     position_m: t.position_m,
                     total_displacement_m: ur.iter().zip(&w).map(|(a, b)| a + b).collect(),
-                    total_acceleration_m_per_s2: urdd.iter().zip(&wdd).map(|(a, b)| a + b).collect(),
+                    total_acceleration_m_per_s2: urdd
+                        .iter()
+                        .zip(&wdd)
+                        .map(|(a, b)| a + b)
+                        .collect(),
                     relative_displacement_m: ur,
                     relative_velocity_m_per_s: urd,
                     relative_acceleration_m_per_s2: urdd,
@@ -212,7 +215,12 @@ impl Response {
         let mut out: Vec<(String, &[f64])> = self
             .stations
             .iter()
-            .map(|s| (format!("acc_{}_m_per_s2", s.name), s.acceleration_m_per_s2.as_slice()))
+            .map(|s| {
+                (
+                    format!("acc_{}_m_per_s2", s.name),
+                    s.acceleration_m_per_s2.as_slice(),
+                )
+            })
             .collect();
         out.extend(self.tmds.iter().map(|t| {
             (

@@ -87,21 +87,23 @@ impl Default for Beam {
 
 /// A tuned mass damper: a mass on a spring and dashpot hung from the beam at `position_m`.
 ///
-/// Give exactly one of `frequency_hz` and `stiffness_n_per_m`.
+/// Give exactly one of `frequency_hz` and `stiffness_n_per_m`; `position_m`, `mass_kg` and
+/// `damping_ratio` are required in a configuration file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
+#[serde(deny_unknown_fields)]
 pub struct Tmd {
-    /// Name used for output channels (`acc_<name>_m_per_s2`).
+    /// Name used for output channels (`acc_<name>_m_per_s2`); empty means `tmd<j+1>`.
+    #[serde(default)]
     pub name: String,
     /// Attachment point x in metres from the entry support.
     pub position_m: f64,
     /// TMD mass m in kg.
     pub mass_kg: f64,
     /// Spring stiffness k in N/m (alternative to `frequency_hz`).
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stiffness_n_per_m: Option<f64>,
     /// Natural frequency √(k/m)/2π in Hz (alternative to `stiffness_n_per_m`).
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub frequency_hz: Option<f64>,
     /// Damping ratio ξ = c / (2 m ω).
     pub damping_ratio: f64,
@@ -277,7 +279,11 @@ impl Scenario {
         positive("beam.density_kg_per_m3", b.density_kg_per_m3)?;
         positive("beam.area_m2", b.area_m2)?;
         if b.modes == 0 || b.modes > 64 {
-            return Err(ModelError::field("beam.modes", b.modes, "must be between 1 and 64"));
+            return Err(ModelError::field(
+                "beam.modes",
+                b.modes,
+                "must be between 1 and 64",
+            ));
         }
         if b.damping_ratios.is_empty() {
             return Err(ModelError::field(
@@ -370,7 +376,11 @@ impl Scenario {
                 ));
             }
             if st.name.is_empty() {
-                return Err(ModelError::field(format!("stations.{s}.name"), "\"\"", "give a name"));
+                return Err(ModelError::field(
+                    format!("stations.{s}.name"),
+                    "\"\"",
+                    "give a name",
+                ));
             }
         }
         Ok(())

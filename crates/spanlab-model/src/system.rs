@@ -101,8 +101,13 @@ impl System {
         let tmds: Vec<TmdParams> = s
             .tmds
             .iter()
-            .map(|t| TmdParams {
-                name: t.name.clone(),
+            .enumerate()
+            .map(|(j, t)| TmdParams {
+                name: if t.name.is_empty() {
+                    format!("tmd{}", j + 1)
+                } else {
+                    t.name.clone()
+                },
                 position_m: t.position_m,
                 mass_kg: t.mass_kg,
                 stiffness_n_per_m: t.stiffness(),

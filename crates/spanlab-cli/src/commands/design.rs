@@ -16,8 +16,8 @@ pub fn design_inputs(ctx: &Context) -> Result<(f64, f64, f64, f64, f64)> {
     let beam_mass = s.beam.density_kg_per_m3 * s.beam.area_m2 * s.beam.length_m;
     let bare = frozen_modes(&s, None, false)?;
     let f1 = bare.frequencies_hz[0];
-    let phi1 = (2.0 / beam_mass).sqrt()
-        * (std::f64::consts::PI * tmd.position_m / s.beam.length_m).sin();
+    let phi1 =
+        (2.0 / beam_mass).sqrt() * (std::f64::consts::PI * tmd.position_m / s.beam.length_m).sin();
     Ok((
         tmd.mass_kg / beam_mass,
         tmd.mass_kg * phi1 * phi1,
@@ -42,8 +42,13 @@ pub fn run(ctx: &Context) -> Result<()> {
             "rows": rows,
         }));
     }
-    println!("TMD design for m = {m} kg, mu = m/(rho A L) = {mu:.4} (modal {mu_modal:.4}), f1 = {f1:.3} Hz, xi1 = {xi1}");
-    println!("{:<22} {:>10} {:>10} {:>12}", "method", "f [Hz]", "xi", "k [kN/m]");
+    println!(
+        "TMD design for m = {m} kg, mu = m/(rho A L) = {mu:.4} (modal {mu_modal:.4}), f1 = {f1:.3} Hz, xi1 = {xi1}"
+    );
+    println!(
+        "{:<22} {:>10} {:>10} {:>12}",
+        "method", "f [Hz]", "xi", "k [kN/m]"
+    );
     for r in rows {
         let name = serde_json::to_value(r.method)?;
         println!(
@@ -54,6 +59,8 @@ pub fn run(ctx: &Context) -> Result<()> {
             r.stiffness_n_per_m / 1e3
         );
     }
-    println!("den-hartog-paper (the paper's printed form) reproduces its Table 3: 7.90 Hz, 0.2692, 68.53 kN/m");
+    println!(
+        "den-hartog-paper (the paper's printed form) reproduces its Table 3: 7.90 Hz, 0.2692, 68.53 kN/m"
+    );
     Ok(())
 }

@@ -20,7 +20,10 @@ pub fn run(ctx: &Context, a: &EigenArgs) -> Result<()> {
         }));
     }
     match a.mass_at_m {
-        Some(x) => println!("frozen system with the {} kg mass at x = {x} m", s.moving_mass.mass_kg),
+        Some(x) => println!(
+            "frozen system with the {} kg mass at x = {x} m",
+            s.moving_mass.mass_kg
+        ),
         None => println!("frozen system without the moving mass"),
     }
     for (label, m) in [("without TMD", &without), ("with TMD", &with)] {

@@ -1,6 +1,5 @@
 //! What each command does, apart from its clap grammar.
 
-pub mod analyze;
 pub mod design;
 pub mod eigen;
 pub mod simulate;

@@ -1,6 +1,5 @@
 //! `spanlab simulate`: one crossing, written as CSV acceleration channels.
 
-
 use anyhow::Result;
 use serde_json::json;
 use spanlab_model::{DesignMethod, Scenario, SolverKind, simulate};
@@ -105,7 +104,10 @@ pub fn run(ctx: &Context, a: &SimulateArgs) -> Result<()> {
             "tmds": tmds,
         }));
     }
-    println!("{:<10} {:>10} {:>16} {:>16}", "channel", "x [m]", "max|a| [m/s2]", "sum a^2");
+    println!(
+        "{:<10} {:>10} {:>16} {:>16}",
+        "channel", "x [m]", "max|a| [m/s2]", "sum a^2"
+    );
     for st in &r.stations {
         println!(
             "{:<10} {:>10.3} {:>16.5e} {:>16.5e}",

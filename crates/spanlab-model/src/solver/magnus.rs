@@ -103,14 +103,13 @@ impl Work {
         Ok(())
     }
 
-    /// Adds `sign` × (z_s, ż_s) at time t (balanced) to the state: converts between q and e.
+    /// Adds `sign` × (z_s, ż_s) with the mass at x = v t (clamped to the span, so that
+    /// t = L/v lands exactly on x = L) to the balanced state: converts between q and e.
     fn shift(&mut self, system: &System, t: f64, sign: f64, y: &mut [f64]) {
-        let Some(x) = system.mass_position_m(t) else {
-            return;
-        };
         if system.load.mass_kg == 0.0 {
             return;
         }
+        let x = (system.load.speed_m_per_s * t).min(system.length_m);
         let m = &mut self.mats;
         system
             .modes

@@ -160,7 +160,12 @@ pub fn simulate_from(
         SolverKind::Zoh => zoh::run(&system, dt, steps, &mut traj)?,
         SolverKind::Paper => talbot::run(&system, dt, steps, options.talbot_nodes, &mut traj)?,
     }
-    Ok(Response::from_trajectory(scenario, &system, options.method, traj))
+    Ok(Response::from_trajectory(
+        scenario,
+        &system,
+        options.method,
+        traj,
+    ))
 }
 
 /// Initial acceleration at t = 0 for the continuous model (mass at x = 0 if the load is on).

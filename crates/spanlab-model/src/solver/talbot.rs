@@ -121,7 +121,9 @@ pub(crate) fn run(
         return Err(ModelError::field(
             "solver.talbot_nodes",
             nodes,
-            format!("must lie in {needed}..={MAX_NODES} for this system and step (0 picks automatically)"),
+            format!(
+                "must lie in {needed}..={MAX_NODES} for this system and step (0 picks automatically)"
+            ),
         ));
     }
     let contour = Contour::new(nodes, dt);
@@ -149,7 +151,8 @@ pub(crate) fn run(
         //   V: s·(M q̇₀) + (F − K q₀)
         //   A: s·(F − C q̇₀ − K q₀) − K q̇₀
         for i in 0..n {
-            let (mut mq, mut mqd, mut cq, mut cqd, mut kq, mut kqd) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+            let (mut mq, mut mqd, mut cq, mut cqd, mut kq, mut kqd) =
+                (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
             for j in 0..n {
                 let idx = i * n + j;
                 mq += mats.m[idx] * q0[j];

@@ -9,7 +9,7 @@ use super::{Trajectory, initial_acceleration};
 /// Mass position under Algorithm A1's rule: on the span (at x = v t) only while t < L/v.
 pub(crate) fn frozen_position(system: &System, t: f64) -> Option<f64> {
     (system.load.mass_kg > 0.0 && t < system.crossing_time_s())
-        .then(|| system.load.speed_m_per_s * t)
+        .then_some(system.load.speed_m_per_s * t)
 }
 
 pub(crate) fn run(

@@ -1,0 +1,178 @@
+//! End-to-end checks of the `spanlab` binary: JSON summaries, files, exit codes, messages.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn spanlab(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_spanlab"))
+        .args(args)
+        // Run outside the repository so that the embedded defaults are used.
+        .current_dir(std::env::temp_dir())
+        .output()
+        .expect("run spanlab")
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let out = spanlab(args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("JSON on stdout")
+}
+
+fn floats(v: &serde_json::Value) -> Vec<f64> {
+    v.as_array()
+        .expect("array")
+        .iter()
+        .map(|x| x.as_f64().expect("number"))
+        .collect()
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("spanlab-cli-test-{}", std::process::id()));
+    std::fs::create_dir_all(&d).expect("mkdir");
+    d.join(name)
+}
+
+#[test]
+fn eigen_json_gives_the_papers_frequencies() {
+    let v = json(&["eigen", "--json"]);
+    let bare = floats(&v["without_tmd"]["frequencies_hz"]);
+    let with = floats(&v["with_tmd"]["frequencies_hz"]);
+    assert_eq!(format!("{:.2} {:.1}", bare[0], bare[1]), "9.79 39.2");
+    assert!(
+        (with[0] - 7.1).abs() < 0.1 && (with[1] - 14.4).abs() < 0.1,
+        "{with:?}"
+    );
+    assert_eq!(floats(&v["with_tmd"]["damping_ratios"]).len(), 3);
+}
+
+#[test]
+fn design_json_reproduces_table_3() {
+    let v = json(&["design", "--json"]);
+    let row = v["rows"]
+        .as_array()
+        .expect("rows")
+        .iter()
+        .find(|r| r["method"] == "den-hartog-paper")
+        .expect("den hartog row");
+    let f = row["frequency_hz"].as_f64().expect("f");
+    let xi = row["damping_ratio"].as_f64().expect("xi");
+    let k = row["stiffness_n_per_m"].as_f64().expect("k");
+    assert_eq!(format!("{f:.2} {xi:.3} {:.1}", k / 1e3), "7.90 0.269 68.5");
+    assert!((v["mass_ratio"].as_f64().expect("mu") - 0.24).abs() < 0.005);
+}
+
+#[test]
+fn simulate_writes_the_documented_csv_and_summary() {
+    let out = scratch("paper.csv");
+    let v = json(&["simulate", "--out", out.to_str().expect("utf8"), "--json"]);
+    let text = std::fs::read_to_string(&out).expect("csv written");
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("time_s,acc_L1_m_per_s2,acc_Q3_m_per_s2,acc_tmd1_m_per_s2")
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().expect("number")).collect())
+        .collect();
+    assert_eq!(rows.len() as u64, v["samples"].as_u64().expect("samples"));
+    assert!((rows[1][0] - 1.0 / 128.0).abs() < 1e-15);
+    let st = &v["stations"][0];
+    let sum: f64 = rows.iter().map(|r| r[1] * r[1]).sum();
+    let reported = st["sum_sq_acc_m2_per_s4"].as_f64().expect("sum");
+    assert!((sum - reported).abs() < 1e-12 * reported);
+    assert!(st["max_abs_acc_m_per_s2"].as_f64().expect("max") > 0.005);
+}
+
+#[test]
+fn set_overrides_change_the_run_and_tmd_none_drops_the_channel() {
+    let out = scratch("bare.csv");
+    let o = out.to_str().expect("utf8");
+    let v = json(&[
+        "simulate",
+        "--out",
+        o,
+        "--tmd",
+        "none",
+        "--set",
+        "moving_mass.speed_m_per_s=0.5",
+        "--json",
+    ]);
+    assert!((v["crossing_time_s"].as_f64().expect("t") - 5.83 / 0.5).abs() < 1e-12);
+    let header = std::fs::read_to_string(&out).expect("csv");
+    assert_eq!(
+        header.lines().next(),
+        Some("time_s,acc_L1_m_per_s2,acc_Q3_m_per_s2")
+    );
+}
+
+#[test]
+fn den_hartog_tmd_absorbs_more_than_the_as_built_one() {
+    let out = scratch("dh.csv");
+    let o = out.to_str().expect("utf8");
+    let built = json(&["simulate", "--out", o, "--json"]);
+    let dh = json(&["simulate", "--out", o, "--tmd", "den-hartog", "--json"]);
+    let diss = |v: &serde_json::Value| v["tmds"][0]["dissipated_energy_j"].as_f64().expect("e");
+    assert!(
+        diss(&dh) > diss(&built),
+        "{} vs {}",
+        diss(&dh),
+        diss(&built)
+    );
+}
+
+#[test]
+fn bad_input_is_an_error_naming_the_key_and_leaves_no_file() {
+    let out = scratch("never.csv");
+    let o = out.to_str().expect("utf8");
+    let r = spanlab(&["simulate", "--out", o, "--set", "tmds.0.position_m=9"]);
+    assert_eq!(r.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains("tmds.0.position_m") && err.contains("inside the span"),
+        "{err}"
+    );
+    assert!(!out.exists());
+
+    let r = spanlab(&["eigen", "--set", "beam.lenght_m=3"]);
+    assert_eq!(r.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("lenght_m"));
+
+    let r = spanlab(&["--config", "/nonexistent/workspace.toml", "eigen"]);
+    assert_eq!(r.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("/nonexistent/workspace.toml"));
+
+    let r = spanlab(&[
+        "simulate",
+        "--out",
+        o,
+        "--solver",
+        "paper",
+        "--set",
+        "beam.modes=8",
+    ]);
+    assert_eq!(r.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("--solver zoh"));
+}
+
+#[test]
+fn usage_errors_exit_with_status_2() {
+    assert_eq!(spanlab(&["eigen", "--bogus"]).status.code(), Some(2));
+    assert_eq!(spanlab(&["simulate"]).status.code(), Some(2));
+}
+
+#[test]
+fn a_config_file_is_read_and_validated() {
+    let cfg = scratch("light.toml");
+    std::fs::write(&cfg, "[moving_mass]\nmass_kg = 18.0\n[beam]\nmodes = 3\n").expect("write");
+    let v = json(&["--config", cfg.to_str().expect("utf8"), "eigen", "--json"]);
+    // A config that omits [[tmds]] has none; three modes are kept.
+    assert_eq!(floats(&v["with_tmd"]["frequencies_hz"]).len(), 3);
+    std::fs::write(&cfg, "[beam]\nmodes = \"two\"\n").expect("write");
+    let r = spanlab(&["--config", cfg.to_str().expect("utf8"), "eigen"]);
+    assert_eq!(r.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("light.toml"));
+}
