@@ -62,12 +62,16 @@ impl Modes {
 
     /// φ_i(x), φ_i'(x), φ_i''(x) for all modes at `x_m`, written into the three slices.
     pub fn shapes_at(&self, x_m: f64, phi: &mut [f64], dphi: &mut [f64], ddphi: &mut [f64]) {
+        // sin(iθ), cos(iθ) by the angle-addition recurrence from one sin_cos.
+        let k1 = PI / self.length_m;
+        let (s1, c1) = (k1 * x_m).sin_cos();
+        let (mut s, mut c) = (s1, c1);
         for i in 0..self.len() {
-            let kappa = (i + 1) as f64 * PI / self.length_m;
-            let (s, c) = (kappa * x_m).sin_cos();
+            let kappa = (i + 1) as f64 * k1;
             phi[i] = self.amplitude * s;
             dphi[i] = self.amplitude * kappa * c;
             ddphi[i] = -self.amplitude * kappa * kappa * s;
+            (s, c) = (s * c1 + c * s1, c * c1 - s * s1);
         }
     }
 

@@ -91,6 +91,8 @@ pub struct System {
     pub length_m: f64,
     /// Scale s_k used to balance the state: ω_i for modes, √(k_j/m_j) for TMDs (rad/s).
     pub(crate) scale: Vec<f64>,
+    /// M, C, K without the moving mass (constant), assembled once.
+    free: Matrices,
 }
 
 impl System {
@@ -120,7 +122,7 @@ impl System {
             tmds.iter()
                 .map(|t| (t.stiffness_n_per_m / t.mass_kg).sqrt()),
         );
-        Ok(Self {
+        let mut system = Self {
             load: MovingLoad {
                 mass_kg: s.moving_mass.mass_kg,
                 speed_m_per_s: s.moving_mass.speed_m_per_s,
@@ -129,10 +131,15 @@ impl System {
                 profile: Profile::new(&s.roughness),
             },
             length_m: s.beam.length_m,
+            free: Matrices::new(modes.len() + tmds.len(), modes.len()),
             modes,
             tmds,
             scale,
-        })
+        };
+        let mut free = system.matrices();
+        system.assemble_free(&mut free);
+        system.free = free;
+        Ok(system)
     }
 
     /// Number of beam modes N.
@@ -157,6 +164,15 @@ impl System {
 
     /// Assembles M, C, K, F with the moving mass at `mass_at_m` (None: no mass on the span).
     pub fn assemble(&self, mass_at_m: Option<f64>, out: &mut Matrices) {
+        out.m.copy_from_slice(&self.free.m);
+        out.c.copy_from_slice(&self.free.c);
+        out.k.copy_from_slice(&self.free.k);
+        out.f.iter_mut().for_each(|v| *v = 0.0);
+        self.add_moving_mass(mass_at_m, out);
+    }
+
+    /// The constant part: beam modes and TMDs.
+    fn assemble_free(&self, out: &mut Matrices) {
         let n = self.n_dof();
         let nm = self.n_modes();
         out.m.iter_mut().for_each(|v| *v = 0.0);
@@ -183,6 +199,12 @@ impl System {
             out.c[r * n + r] = t.damping_n_s_per_m;
             out.k[r * n + r] = t.stiffness_n_per_m;
         }
+    }
+
+    /// Adds the moving mass's terms at x (nothing when it is off the span).
+    fn add_moving_mass(&self, mass_at_m: Option<f64>, out: &mut Matrices) {
+        let n = self.n_dof();
+        let nm = self.n_modes();
         let Some(x) = mass_at_m else { return };
         let ld = &self.load;
         if ld.mass_kg == 0.0 {
