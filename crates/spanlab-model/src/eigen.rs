@@ -65,8 +65,7 @@ fn frozen_modes_of(system: &System, mass_at_m: Option<f64>) -> Result<FrozenMode
             a[(n + i, n + j)] = -minv_c[(i, j)];
         }
     }
-    let schur = nalgebra::Schur::try_new(a, 1e-14, 10_000)
-        .ok_or(ModelError::SingularMass { time_s: f64::NAN })?;
+    let schur = nalgebra::Schur::try_new(a, 1e-14, 10_000).ok_or(ModelError::EigenNoConvergence)?;
     let mut pairs: Vec<(f64, f64)> = schur
         .complex_eigenvalues()
         .iter()

@@ -36,6 +36,11 @@ pub enum ModelError {
         /// Nodes that would be needed.
         nodes: usize,
     },
+    /// The eigenvalue iteration did not converge (should not happen for valid input).
+    #[error(
+        "the frozen-time eigen-analysis did not converge: check the scenario's masses and stiffnesses"
+    )]
+    EigenNoConvergence,
     /// The initial state has the wrong length.
     #[error("initial state has {got} entries, the system has {expected} degrees of freedom")]
     InitialState {

@@ -41,20 +41,6 @@ pub enum SolverKind {
     Paper,
 }
 
-impl std::str::FromStr for SolverKind {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "default" => Ok(Self::Default),
-            "zoh" => Ok(Self::Zoh),
-            "paper" => Ok(Self::Paper),
-            other => Err(format!(
-                "unknown solver `{other}`: use one of default, zoh, paper"
-            )),
-        }
-    }
-}
-
 /// Solver settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
