@@ -11,20 +11,8 @@ fn paper_run(c: &mut Criterion) {
     let mut g = c.benchmark_group("paper_run");
     for (label, opts) in [
         ("default (auto: 2 substeps)", SolverOptions::default()),
-        (
-            "default, 1 substep",
-            SolverOptions {
-                substeps: 1,
-                ..SolverOptions::default()
-            },
-        ),
-        (
-            "default, 4 substeps",
-            SolverOptions {
-                substeps: 4,
-                ..SolverOptions::default()
-            },
-        ),
+        ("default, 1 substep", SolverOptions::with_substeps(1)),
+        ("default, 4 substeps", SolverOptions::with_substeps(4)),
         ("zoh", SolverOptions::with_method(SolverKind::Zoh)),
         (
             "paper (Talbot)",

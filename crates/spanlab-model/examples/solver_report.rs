@@ -25,31 +25,13 @@ fn rel(a: &Response, b: &Response) -> f64 {
 fn main() -> Result<(), spanlab_model::ModelError> {
     let mut s = Scenario::default();
     s.time.free_vibration_s = 1.5;
-    let reference = simulate(
-        &s,
-        &SolverOptions {
-            substeps: 16,
-            ..SolverOptions::default()
-        },
-    )?;
+    let reference = simulate(&s, &SolverOptions::with_substeps(16))?;
     println!("| solver | max |Δa| / peak vs converged (16 substeps) | max|a| L1 [m/s²] | Σa² L1 |");
     println!("|---|---|---|---|");
     for (label, o) in [
-        (
-            "default, 1 substep",
-            SolverOptions {
-                substeps: 1,
-                ..SolverOptions::default()
-            },
-        ),
+        ("default, 1 substep", SolverOptions::with_substeps(1)),
         ("default (auto, 2 substeps)", SolverOptions::default()),
-        (
-            "default, 4 substeps",
-            SolverOptions {
-                substeps: 4,
-                ..SolverOptions::default()
-            },
-        ),
+        ("default, 4 substeps", SolverOptions::with_substeps(4)),
         (
             "zoh (paper's scheme, exact)",
             SolverOptions::with_method(SolverKind::Zoh),

@@ -265,6 +265,15 @@ impl System {
         (t_s >= 0.0 && x <= self.length_m).then_some(x)
     }
 
+    /// Writes the balanced state [s ⊙ q; q̇] into the first 2n entries of `y`.
+    pub(crate) fn balance(&self, q: &[f64], qd: &[f64], y: &mut [f64]) {
+        let n = self.n_dof();
+        for i in 0..n {
+            y[i] = self.scale[i] * q[i];
+            y[n + i] = qd[i];
+        }
+    }
+
     /// Beam displacement-like field Σ φ_i(x) z_i for a modal vector z (the first N entries).
     pub fn beam_field(&self, phi: &[f64], z: &[f64]) -> f64 {
         phi.iter().zip(z).map(|(p, q)| p * q).sum()

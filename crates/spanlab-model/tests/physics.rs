@@ -283,14 +283,7 @@ fn zoh_agrees_with_the_papers_talbot_method() {
 fn default_solver_is_converged_at_its_shipped_accuracy() {
     let s = paper_case();
     let shipped = simulate(&s, &SolverOptions::default()).expect("default");
-    let halved = simulate(
-        &s,
-        &SolverOptions {
-            substeps: 4,
-            ..SolverOptions::default()
-        },
-    )
-    .expect("halved");
+    let halved = simulate(&s, &SolverOptions::with_substeps(4)).expect("halved");
     let rel = rel_acc_diff(&halved, &shipped);
     assert!(
         rel < 1e-6,
@@ -369,14 +362,7 @@ fn default_solver_matches_a_naive_rk4_reference() {
 #[test]
 fn papers_frozen_scheme_is_first_order_and_far_from_converged() {
     let s = paper_case();
-    let converged = simulate(
-        &s,
-        &SolverOptions {
-            substeps: 4,
-            ..SolverOptions::default()
-        },
-    )
-    .expect("converged");
+    let converged = simulate(&s, &SolverOptions::with_substeps(4)).expect("converged");
     let zoh = simulate(&s, &SolverOptions::with_method(SolverKind::Zoh)).expect("zoh");
     let err = rel_acc_diff(&converged, &zoh);
     assert!(
@@ -388,14 +374,7 @@ fn papers_frozen_scheme_is_first_order_and_far_from_converged() {
         let mut fine = s.clone();
         fine.time.dt_s = s.time.dt_s / factor as f64;
         let z = simulate(&fine, &SolverOptions::with_method(SolverKind::Zoh)).expect("zoh");
-        let mut fine_ref = simulate(
-            &fine,
-            &SolverOptions {
-                substeps: 2,
-                ..SolverOptions::default()
-            },
-        )
-        .expect("ref");
+        let mut fine_ref = simulate(&fine, &SolverOptions::with_substeps(2)).expect("ref");
         fine_ref.stations.truncate(1);
         let a = &z.stations[0].acceleration_m_per_s2;
         let b = &fine_ref.stations[0].acceleration_m_per_s2;

@@ -4,7 +4,7 @@ use crate::error::ModelError;
 use crate::linalg::{self, ExpScratch};
 use crate::system::{StateWork, System};
 
-use super::{Trajectory, initial_acceleration};
+use super::Trajectory;
 
 const GAUSS_OFFSET: f64 = 0.288_675_134_594_812_9; // √3/6
 const COMMUTATOR_COEF: f64 = 0.144_337_567_297_406_4; // √3/12
@@ -201,14 +201,10 @@ pub(crate) fn run(
     let load_on = system.load.mass_kg > 0.0;
     let mut w = Work::new(system);
     let (ns, dim) = (w.ns, w.dim);
-    initial_acceleration(system, traj, false)?;
 
     // Balanced state y = [s ⊙ q; q̇], then the two forcing slots.
     let mut y = vec![0.0; dim];
-    for i in 0..n {
-        y[i] = system.scale[i] * traj.q[i];
-        y[n + i] = traj.qd[i];
-    }
+    system.balance(&traj.q[..n], &traj.qd[..n], &mut y);
     // While the mass is on the span the state holds e = q − z_s (see `Work::eval`).
     if load_on {
         w.shift(system, 0.0, -1.0, &mut y);
@@ -216,18 +212,12 @@ pub(crate) fn run(
 
     // Once the span is free the system is constant and unforced: one propagator, once.
     let free_prop = {
-        system.assemble(None, &mut w.mats);
-        let mut full = vec![0.0; (ns + 1) * (ns + 1)];
-        system.state_matrix(&w.mats, &mut full, &mut w.state, t_b)?;
-        let mut om = vec![0.0; ns * ns];
-        for i in 0..ns {
-            for j in 0..ns {
-                om[i * ns + j] = h * full[i * (ns + 1) + j];
-            }
-        }
+        w.eval(system, None, t_b, false)?;
+        let om: Vec<f64> = w.a1[..ns * ns].iter().map(|v| h * v).collect();
         linalg::expm(&om, ns)
     };
     let mut tmp = vec![0.0; ns];
+    let mut out = vec![0.0; ns];
     let mut qdd = vec![0.0; n];
 
     for k in 0..steps {
@@ -251,16 +241,14 @@ pub(crate) fn run(
         }
         let t = (k + 1) as f64 * dt;
         let row = (k + 1) * n;
-        let on_span_state = load_on && t < t_b;
-        if on_span_state {
-            w.shift(system, t, 1.0, &mut y);
+        // On the span the state holds e: the output is q = e + z_s.
+        out.copy_from_slice(&y[..ns]);
+        if load_on && t < t_b {
+            w.shift(system, t, 1.0, &mut out);
         }
         for i in 0..n {
-            traj.q[row + i] = y[i] / system.scale[i];
-            traj.qd[row + i] = y[n + i];
-        }
-        if on_span_state {
-            w.shift(system, t, -1.0, &mut y);
+            traj.q[row + i] = out[i] / system.scale[i];
+            traj.qd[row + i] = out[n + i];
         }
         let x = if load_on {
             system.mass_position_m(t)

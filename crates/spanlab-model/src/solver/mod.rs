@@ -68,6 +68,14 @@ impl Default for SolverOptions {
 }
 
 impl SolverOptions {
+    /// The default solver with `substeps` Magnus sub-steps per output step.
+    pub fn with_substeps(substeps: usize) -> Self {
+        Self {
+            substeps,
+            ..Self::default()
+        }
+    }
+
     /// Options for one method with its automatic accuracy settings.
     pub fn with_method(method: SolverKind) -> Self {
         Self {
@@ -141,6 +149,7 @@ pub fn simulate_from(
     let mut traj = Trajectory::new(steps + 1, n, dt);
     traj.q[..n].copy_from_slice(&q0);
     traj.qd[..n].copy_from_slice(&qd0);
+    initial_acceleration(&system, &mut traj)?;
     match options.method {
         SolverKind::Default => magnus::run(&system, dt, steps, options.substeps, &mut traj)?,
         SolverKind::Zoh => zoh::run(&system, dt, steps, &mut traj)?,
@@ -154,20 +163,12 @@ pub fn simulate_from(
     ))
 }
 
-/// Initial acceleration at t = 0 for the continuous model (mass at x = 0 if the load is on).
-pub(crate) fn initial_acceleration(
-    system: &System,
-    traj: &mut Trajectory,
-    frozen_paper_rule: bool,
-) -> Result<(), ModelError> {
+/// Acceleration at t = 0, the mass at x = 0 (the same for every solver: at t = 0 the
+/// continuous model and Algorithm A1's rule agree).
+fn initial_acceleration(system: &System, traj: &mut Trajectory) -> Result<(), ModelError> {
     let n = system.n_dof();
     let mut mats = system.matrices();
-    let x = if frozen_paper_rule {
-        (0.0 < system.crossing_time_s()).then_some(0.0)
-    } else {
-        system.mass_position_m(0.0)
-    };
-    system.assemble(x, &mut mats);
+    system.assemble(system.mass_position_m(0.0), &mut mats);
     let mut ws = crate::system::StateWork::new(n);
     let (q, rest) = (&traj.q[..n], &traj.qd[..n]);
     let mut qdd = vec![0.0; n];

@@ -127,7 +127,6 @@ pub(crate) fn run(
         ));
     }
     let contour = Contour::new(nodes, dt);
-    super::initial_acceleration(system, traj, true)?;
     let mut mats = system.matrices();
     let mut z = vec![Complex64::new(0.0, 0.0); n * n];
     let mut rhs = vec![Complex64::new(0.0, 0.0); 3 * n];

@@ -4,7 +4,7 @@ use crate::error::ModelError;
 use crate::linalg::{self, ExpScratch};
 use crate::system::{StateWork, System};
 
-use super::{Trajectory, initial_acceleration};
+use super::Trajectory;
 
 /// Mass position under Algorithm A1's rule: on the span (at x = v t) only while t < L/v.
 pub(crate) fn frozen_position(system: &System, t: f64) -> Option<f64> {
@@ -24,7 +24,6 @@ pub(crate) fn run(
     let mut state = StateWork::new(n);
     let mut a = vec![0.0; dim * dim];
     let mut exp = ExpScratch::new(dim);
-    initial_acceleration(system, traj, true)?;
 
     system.assemble(None, &mut mats);
     system.state_matrix(&mats, &mut a, &mut state, 0.0)?;
@@ -32,10 +31,7 @@ pub(crate) fn run(
     let free_prop = linalg::expm(&a, dim);
 
     let mut y = vec![0.0; dim];
-    for i in 0..n {
-        y[i] = system.scale[i] * traj.q[i];
-        y[n + i] = traj.qd[i];
-    }
+    system.balance(&traj.q[..n], &traj.qd[..n], &mut y);
     y[2 * n] = 1.0;
     let mut tmp = vec![0.0; dim];
     let mut qdd = vec![0.0; n];
