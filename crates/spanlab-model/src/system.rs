@@ -60,6 +60,8 @@ pub struct Matrices {
     pub(crate) phi: Vec<f64>,
     pub(crate) dphi: Vec<f64>,
     pub(crate) ddphi: Vec<f64>,
+    /// Moving-mass inertia M in kg that `m` includes (0: none), for the rank-one inverse.
+    pub(crate) inertia_kg: f64,
 }
 
 impl Matrices {
@@ -74,6 +76,7 @@ impl Matrices {
             phi: vec![0.0; modes],
             dphi: vec![0.0; modes],
             ddphi: vec![0.0; modes],
+            inertia_kg: 0.0,
         }
     }
 }
@@ -93,6 +96,8 @@ pub struct System {
     pub(crate) scale: Vec<f64>,
     /// M, C, K without the moving mass (constant), assembled once.
     free: Matrices,
+    /// M₀⁻¹, the inverse of the constant mass matrix (n×n).
+    free_m_inv: Vec<f64>,
 }
 
 impl System {
@@ -132,13 +137,31 @@ impl System {
             },
             length_m: s.beam.length_m,
             free: Matrices::new(modes.len() + tmds.len(), modes.len()),
+            free_m_inv: Vec::new(),
             modes,
             tmds,
             scale,
         };
         let mut free = system.matrices();
         system.assemble_free(&mut free);
+        let n = free.n;
+        let mut chol = free.m.clone();
+        if !linalg::cholesky(&mut chol, n) {
+            return Err(ModelError::SingularMass { time_s: 0.0 });
+        }
+        let mut inv = vec![0.0; n * n];
+        let mut col = vec![0.0; n];
+        for j in 0..n {
+            col.iter_mut()
+                .enumerate()
+                .for_each(|(i, v)| *v = f64::from(i == j));
+            linalg::chol_solve(&chol, n, &mut col);
+            for i in 0..n {
+                inv[i * n + j] = col[i];
+            }
+        }
         system.free = free;
+        system.free_m_inv = inv;
         Ok(system)
     }
 
@@ -168,6 +191,7 @@ impl System {
         out.c.copy_from_slice(&self.free.c);
         out.k.copy_from_slice(&self.free.k);
         out.f.iter_mut().for_each(|v| *v = 0.0);
+        out.inertia_kg = 0.0;
         self.add_moving_mass(mass_at_m, out);
     }
 
@@ -224,6 +248,7 @@ impl System {
             out.f[a] = load * out.phi[a];
         }
         if ld.model == LoadModel::Mass {
+            out.inertia_kg = mm;
             for a in 0..nm {
                 for b in 0..nm {
                     out.m[a * n + b] += mm * out.phi[a] * out.phi[b];
@@ -280,11 +305,11 @@ impl System {
     }
 }
 
-/// Workspace for turning [`Matrices`] into a first-order, balanced, augmented state matrix.
+/// Workspace for turning [`Matrices`] into a first-order, balanced state matrix.
 ///
-/// The state is y = [s ⊙ q; q̇; 1] (dimension 2n + 1) with s the balancing scale, so that
-/// ẏ = Ã y with Ã = [[0, S, 0], [−M⁻¹K S⁻¹, −M⁻¹C, M⁻¹F], [0, 0, 0]]; its norm is about the
-/// highest circular frequency, which keeps the exponential well conditioned.
+/// The state is y = [s ⊙ q; q̇] (dimension 2n) with s the balancing scale, so that
+/// ẏ = Ã y + g with Ã = [[0, S], [−M⁻¹K S⁻¹, −M⁻¹C]] and g = [0; M⁻¹F]; the norm of Ã is
+/// about the highest circular frequency, which keeps the exponential well conditioned.
 #[derive(Debug, Clone)]
 pub(crate) struct StateWork {
     chol: Vec<f64>,
@@ -301,80 +326,81 @@ impl StateWork {
 }
 
 impl System {
-    /// Writes Ã (see [`StateWork`]) into `a`, (2n+1)² row-major.
+    /// Writes Ã (2n×2n, row-major) into `a` and g (2n) into `g` (see [`StateWork`]).
+    /// The zero blocks of `a` and the zero half of `g` are left as the caller has them
+    /// (zero them once).
     pub(crate) fn state_matrix(
         &self,
         mats: &Matrices,
         a: &mut [f64],
+        g: &mut [f64],
         ws: &mut StateWork,
         time_s: f64,
     ) -> Result<(), ModelError> {
         macro_rules! fixed {
             ($($d:literal)*) => {
                 match mats.n {
-                    $($d => self.state_matrix_fixed::<$d>(mats, a, time_s),)*
-                    _ => self.state_matrix_dyn(mats, a, ws, time_s),
+                    $($d => self.state_matrix_fixed::<$d>(mats, a, g),)*
+                    _ => self.state_matrix_dyn(mats, a, g, ws, time_s),
                 }
             };
         }
         fixed!(1 2 3 4 5 6 7 8)
     }
 
+    /// M⁻¹ by the rank-one update of M₀⁻¹ (Sherman–Morrison): M = M₀ + M_mov u uᵀ with
+    /// u = [φ(x); 0], so M⁻¹ = M₀⁻¹ − M_mov w wᵀ / (1 + M_mov uᵀw), w = M₀⁻¹u; no
+    /// factorisation per step.
     fn state_matrix_fixed<const N: usize>(
         &self,
         mats: &Matrices,
         a: &mut [f64],
-        time_s: f64,
+        g: &mut [f64],
     ) -> Result<(), ModelError> {
-        let dim = 2 * N + 1;
-        a[..dim * dim].iter_mut().for_each(|v| *v = 0.0);
-        let mut l = [0.0f64; 64];
-        l[..N * N].copy_from_slice(&mats.m[..N * N]);
-        if !linalg::cholesky(&mut l[..N * N], N) {
-            return Err(ModelError::SingularMass { time_s });
-        }
-        let solve = |b: &mut [f64; N]| {
+        let ns = 2 * N;
+        let nm = self.n_modes();
+        let mut minv = [0.0f64; 64];
+        minv[..N * N].copy_from_slice(&self.free_m_inv[..N * N]);
+        let mu = mats.inertia_kg;
+        if mu > 0.0 {
+            let mut w = [0.0f64; N];
             for i in 0..N {
-                let mut s = b[i];
-                for k in 0..i {
-                    s -= l[i * N + k] * b[k];
+                let mut s = 0.0;
+                for j in 0..nm {
+                    s += minv[i * N + j] * mats.phi[j];
                 }
-                b[i] = s / l[i * N + i];
+                w[i] = s;
             }
-            for i in (0..N).rev() {
-                let mut s = b[i];
-                for k in i + 1..N {
-                    s -= l[k * N + i] * b[k];
+            let mut utw = 0.0;
+            for j in 0..nm {
+                utw += mats.phi[j] * w[j];
+            }
+            let c = mu / (1.0 + mu * utw);
+            for i in 0..N {
+                for j in 0..N {
+                    minv[i * N + j] -= c * w[i] * w[j];
                 }
-                b[i] = s / l[i * N + i];
-            }
-        };
-        for i in 0..N {
-            a[i * dim + N + i] = self.scale[i];
-        }
-        for j in 0..N {
-            let mut col = [0.0f64; N];
-            for i in 0..N {
-                col[i] = mats.k[i * N + j];
-            }
-            solve(&mut col);
-            let inv_s = 1.0 / self.scale[j];
-            for i in 0..N {
-                a[(N + i) * dim + j] = -col[i] * inv_s;
-            }
-            for i in 0..N {
-                col[i] = mats.c[i * N + j];
-            }
-            solve(&mut col);
-            for i in 0..N {
-                a[(N + i) * dim + N + j] = -col[i];
             }
         }
-        let mut col = [0.0f64; N];
-        col.copy_from_slice(&mats.f[..N]);
-        solve(&mut col);
         for i in 0..N {
-            a[(N + i) * dim + 2 * N] = col[i];
+            a[i * ns + N + i] = self.scale[i];
+        }
+        for i in 0..N {
+            let row = &minv[i * N..i * N + N];
+            for j in 0..N {
+                let (mut pk, mut pc) = (0.0, 0.0);
+                for k in 0..N {
+                    pk += row[k] * mats.k[k * N + j];
+                    pc += row[k] * mats.c[k * N + j];
+                }
+                a[(N + i) * ns + j] = -pk / self.scale[j];
+                a[(N + i) * ns + N + j] = -pc;
+            }
+            let mut pf = 0.0;
+            for k in 0..N {
+                pf += row[k] * mats.f[k];
+            }
+            g[N + i] = pf;
         }
         Ok(())
     }
@@ -383,18 +409,18 @@ impl System {
         &self,
         mats: &Matrices,
         a: &mut [f64],
+        g: &mut [f64],
         ws: &mut StateWork,
         time_s: f64,
     ) -> Result<(), ModelError> {
         let n = mats.n;
-        let dim = 2 * n + 1;
-        a[..dim * dim].iter_mut().for_each(|v| *v = 0.0);
+        let ns = 2 * n;
         ws.chol.copy_from_slice(&mats.m);
         if !linalg::cholesky(&mut ws.chol, n) {
             return Err(ModelError::SingularMass { time_s });
         }
         for i in 0..n {
-            a[i * dim + n + i] = self.scale[i];
+            a[i * ns + n + i] = self.scale[i];
         }
         for j in 0..n {
             for i in 0..n {
@@ -402,21 +428,19 @@ impl System {
             }
             linalg::chol_solve(&ws.chol, n, &mut ws.col);
             for i in 0..n {
-                a[(n + i) * dim + j] = -ws.col[i] / self.scale[j];
+                a[(n + i) * ns + j] = -ws.col[i] / self.scale[j];
             }
             for i in 0..n {
                 ws.col[i] = mats.c[i * n + j];
             }
             linalg::chol_solve(&ws.chol, n, &mut ws.col);
             for i in 0..n {
-                a[(n + i) * dim + n + j] = -ws.col[i];
+                a[(n + i) * ns + n + j] = -ws.col[i];
             }
         }
         ws.col.copy_from_slice(&mats.f);
         linalg::chol_solve(&ws.chol, n, &mut ws.col);
-        for i in 0..n {
-            a[(n + i) * dim + 2 * n] = ws.col[i];
-        }
+        g[n..ns].copy_from_slice(&ws.col);
         Ok(())
     }
 

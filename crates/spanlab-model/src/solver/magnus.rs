@@ -42,8 +42,8 @@ impl Work {
         Self {
             ns,
             dim,
-            a1: vec![0.0; (ns + 1) * (ns + 1)],
-            a2: vec![0.0; (ns + 1) * (ns + 1)],
+            a1: vec![0.0; ns * ns],
+            a2: vec![0.0; ns * ns],
             g1: vec![0.0; ns],
             g2: vec![0.0; ns],
             h_mat: vec![0.0; dim * dim],
@@ -87,20 +87,7 @@ impl Work {
         } else {
             (&mut self.a1, &mut self.g1)
         };
-        system.state_matrix(&self.mats, a, &mut self.state, t)?;
-        // Split the augmented (2n+1)² matrix: keep the 2n×2n block in place, the forcing
-        // column into g.
-        let ns = self.ns;
-        let w = ns + 1;
-        for i in 0..ns {
-            g[i] = a[i * w + ns];
-        }
-        for i in 0..ns {
-            for j in 0..ns {
-                a[i * ns + j] = a[i * w + j];
-            }
-        }
-        Ok(())
+        system.state_matrix(&self.mats, a, g, &mut self.state, t)
     }
 
     /// Adds `sign` × (z_s, ż_s) with the mass at x = v t (clamped to the span, so that
@@ -143,8 +130,9 @@ impl Work {
         let x = |t: f64| on_span.then_some((v * t).min(system.length_m));
         self.eval(system, x(a + s1), a + s1, false)?;
         self.eval(system, x(a + s2), a + s2, true)?;
+        // Rows ns.. of h_mat are constant ([0 … 0 h] and zeros): set once in `new`, along
+        // with the zeros; every step rewrites the first ns rows in full.
         let hm = &mut self.h_mat;
-        hm.iter_mut().for_each(|e| *e = 0.0);
         if on_span {
             linalg::matmul(&self.a2[..ns * ns], &self.a1[..ns * ns], &mut self.prod, ns);
             let c = COMMUTATOR_COEF * h * h;

@@ -22,13 +22,27 @@ pub(crate) fn run(
     let dim = 2 * n + 1;
     let mut mats = system.matrices();
     let mut state = StateWork::new(n);
-    let mut a = vec![0.0; dim * dim];
+    let mut acc_state = StateWork::new(n);
+    let ns = 2 * n;
+    let (mut a, mut g) = (vec![0.0; ns * ns], vec![0.0; ns]);
+    // Δt [[Ã, g], [0, 0]]: the constant load rides in the last column.
+    let mut aug = vec![0.0; dim * dim];
     let mut exp = ExpScratch::new(dim);
+    let mut frozen =
+        |mats: &crate::system::Matrices, aug: &mut [f64], t: f64| -> Result<(), ModelError> {
+            system.state_matrix(mats, &mut a, &mut g, &mut state, t)?;
+            for i in 0..ns {
+                for j in 0..ns {
+                    aug[i * dim + j] = dt * a[i * ns + j];
+                }
+                aug[i * dim + ns] = dt * g[i];
+            }
+            Ok(())
+        };
 
     system.assemble(None, &mut mats);
-    system.state_matrix(&mats, &mut a, &mut state, 0.0)?;
-    a.iter_mut().for_each(|v| *v *= dt);
-    let free_prop = linalg::expm(&a, dim);
+    frozen(&mats, &mut aug, 0.0)?;
+    let free_prop = linalg::expm(&aug, dim);
 
     let mut y = vec![0.0; dim];
     system.balance(&traj.q[..n], &traj.qd[..n], &mut y);
@@ -40,9 +54,8 @@ pub(crate) fn run(
         let x = frozen_position(system, t);
         system.assemble(x, &mut mats);
         if x.is_some() {
-            system.state_matrix(&mats, &mut a, &mut state, t)?;
-            a.iter_mut().for_each(|v| *v *= dt);
-            linalg::expm_action(&a, dim, &mut y, &mut exp);
+            frozen(&mats, &mut aug, t)?;
+            linalg::expm_action(&aug, dim, &mut y, &mut exp);
         } else {
             linalg::matvec(&free_prop, &y, &mut tmp, dim);
             y.copy_from_slice(&tmp);
@@ -57,7 +70,7 @@ pub(crate) fn run(
             &traj.q[row..row + n],
             &traj.qd[row..row + n],
             &mut qdd,
-            &mut state,
+            &mut acc_state,
             t,
         )?;
         traj.qdd[row..row + n].copy_from_slice(&qdd);
