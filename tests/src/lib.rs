@@ -1,1 +1,93 @@
-//! End-to-end tests live in tests/tests.
+//! Shared fixtures of the cross-crate tests: a labelled, simulated data set for the TMD
+//! detector, drawn reproducibly over the ranges the identification must handle.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use spanlab_identify::{IdentifyConfig, RecordResult, identify_record};
+use spanlab_model::{Scenario, SolverOptions, simulate};
+use spanlab_signal::SensorModel;
+
+/// One labelled case.
+#[derive(Debug, Clone)]
+pub struct Case {
+    /// The simulated scenario (its TMD list is the label).
+    pub scenario: Scenario,
+    /// Sensor noise seed.
+    pub noise_seed: u64,
+}
+
+impl Case {
+    /// True when the scenario carries a TMD.
+    pub fn tmd_present(&self) -> bool {
+        !self.scenario.tmds.is_empty()
+    }
+}
+
+/// `n` cases, alternately with and without a TMD: M in 10–50 kg, v in 0.2–0.6 m/s, TMD mass
+/// and frequency within ±30 % of the paper's (27.8 kg, 10.54 Hz), TMD damping 0.5–2 %,
+/// roughness RMS 0–3 µm with its own seed (peak accelerations of about 0.01–0.1 m/s², the
+/// paper's measured range), 3 s of free vibration.
+pub fn labelled_set(n: usize, seed: u64) -> Vec<Case> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..n)
+        .map(|i| {
+            let mut s = Scenario::default();
+            s.moving_mass.mass_kg = rng.random_range(10.0..50.0);
+            s.moving_mass.speed_m_per_s = rng.random_range(0.2..0.6);
+            s.roughness.rms_m = rng.random_range(0.0..3e-6);
+            s.roughness.seed = rng.random();
+            s.time.free_vibration_s = 3.0;
+            let t = &mut s.tmds[0];
+            t.mass_kg = 27.8 * rng.random_range(0.7..1.3);
+            t.stiffness_n_per_m = None;
+            t.frequency_hz = Some(10.54 * rng.random_range(0.7..1.3));
+            t.damping_ratio = rng.random_range(0.005..0.02);
+            if i % 2 == 1 {
+                s.tmds.clear();
+            }
+            Case {
+                scenario: s,
+                noise_seed: rng.random(),
+            }
+        })
+        .collect()
+}
+
+/// Which channels the detector sees.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Channels {
+    /// The two beam stations only.
+    Beam,
+    /// The beam stations and a sensor on the TMD, as in the paper's experiment.
+    BeamAndTmd,
+}
+
+/// Simulates a case, passes the channels through the sensor model (G-Link-200 by default)
+/// and runs the detector with f_s from the model of the bare beam.
+pub fn detect(case: &Case, sensor: &SensorModel, which: Channels) -> RecordResult {
+    let r = simulate(&case.scenario, &SolverOptions::default()).expect("simulate");
+    let sensor = SensorModel {
+        seed: case.noise_seed,
+        ..sensor.clone()
+    };
+    let fs = 1.0 / case.scenario.time.dt_s;
+    let channels: Vec<(String, Vec<f64>)> = r
+        .acceleration_channels()
+        .into_iter()
+        .enumerate()
+        .map(|(i, (name, a))| (name, sensor.measure(a, fs, i as u64).expect("sensor")))
+        .collect();
+    let f0 = spanlab_model::frozen_modes(&case.scenario, None, false)
+        .expect("eigen")
+        .frequencies_hz[0];
+    let refs: Vec<(&str, &[f64])> = channels
+        .iter()
+        .filter(|(n, _)| which == Channels::BeamAndTmd || !n.contains("tmd"))
+        .map(|(n, a)| (n.as_str(), a.as_slice()))
+        .collect();
+    let cfg = IdentifyConfig {
+        f0_hz: f0,
+        ..IdentifyConfig::default()
+    };
+    identify_record(&refs, fs, &cfg).expect("identify")
+}

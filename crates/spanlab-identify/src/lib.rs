@@ -1,0 +1,22 @@
+//! # spanlab-identify
+//!
+//! Decides, with its evidence, whether a tuned mass damper acts on a span, from acceleration
+//! records and the bare structure's expected fundamental f_s.
+//!
+//! A TMD tuned near f_s splits the fundamental into a pair f₋ < f_s < f₊ (the paper: 9.80 Hz
+//! into about 7 and 14 Hz). A bare span instead shows one peak near f_s, which a heavy mass
+//! on the span can only pull *down* (its inertia lowers the frozen frequency) and which
+//! returns to f_s once the mass has left. So the detector looks, in the record's Welch PSD,
+//! for an upper branch above f_s, a lower branch at or below it, and a trough between them;
+//! the spectrogram's ridges give the same evidence over time.
+//!
+//! The split is inverted with the two-degree-of-freedom invariants (DESIGN.md §3):
+//! f₋ f₊ = f_s f_t and f₋² + f₊² = f_s² + (1 + μ_m) f_t², which give the TMD's frequency
+//! f_t = f₋ f₊ / f_s and its modal mass ratio μ_m = (f₋² + f₊² − f_s²)/f_t² − 1.
+
+mod detect;
+
+pub use detect::{
+    ChannelResult, IdentifyConfig, IdentifyError, RecordResult, Split, identify_channel,
+    identify_record, invert_split,
+};

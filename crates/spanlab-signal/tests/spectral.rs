@@ -1,0 +1,289 @@
+//! Spectral estimates against independent references: a naive DFT, Parseval's theorem, a sine
+//! of known amplitude, closed-form frame layouts, and the sensor model's own definitions.
+
+use std::f64::consts::PI;
+
+use spanlab_signal::sensor::decimate;
+use spanlab_signal::{
+    Average, Detrend, Length, PeakOptions, RidgeOptions, SensorModel, SignalError,
+    SpectrogramConfig, Stft, WelchConfig, Window, energy, find_peaks, paper_psd, periodogram,
+    track_ridges, welch,
+};
+
+/// A reproducible test signal: two sines plus a deterministic pseudo-random part.
+fn signal(n: usize, fs: f64) -> Vec<f64> {
+    let mut state = 12345u64;
+    (0..n)
+        .map(|k| {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let r = (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            let t = k as f64 / fs;
+            0.3 + 0.01 * (2.0 * PI * 7.1 * t).sin()
+                + 0.004 * (2.0 * PI * 14.4 * t + 0.3).cos()
+                + 0.002 * r
+        })
+        .collect()
+}
+
+fn rel_max(a: &[f64], b: &[f64]) -> f64 {
+    let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    a.iter()
+        .zip(b)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+        / scale
+}
+
+#[test]
+fn periodogram_matches_a_naive_dft() {
+    let fs = 128.0;
+    let x = signal(250, fs);
+    let got = periodogram(&x, fs, Window::Hann, Detrend::Mean, None).expect("psd");
+    // The naive reference: detrend, window, O(n²) DFT, density scaling, one-sided doubling.
+    let n = x.len();
+    let mean = x.iter().sum::<f64>() / n as f64;
+    let w: Vec<f64> = (0..n)
+        .map(|k| 0.5 - 0.5 * (2.0 * PI * k as f64 / n as f64).cos())
+        .collect();
+    let s2: f64 = w.iter().map(|v| v * v).sum();
+    let want: Vec<f64> = (0..=n / 2)
+        .map(|k| {
+            let (mut re, mut im) = (0.0, 0.0);
+            for (j, (xv, wv)) in x.iter().zip(&w).enumerate() {
+                let a = -2.0 * PI * (k * j) as f64 / n as f64;
+                re += (xv - mean) * wv * a.cos();
+                im += (xv - mean) * wv * a.sin();
+            }
+            let p = (re * re + im * im) / (fs * s2);
+            if k == 0 || (n % 2 == 0 && k == n / 2) {
+                p
+            } else {
+                2.0 * p
+            }
+        })
+        .collect();
+    assert!(rel_max(&got.values, &want) < 1e-12);
+    assert!((got.freqs_hz[1] - fs / n as f64).abs() < 1e-12);
+}
+
+#[test]
+fn parseval_holds_for_the_density_and_the_papers_psd() {
+    let fs = 128.0;
+    for n in [256usize, 255] {
+        let x = signal(n, fs);
+        let s = periodogram(&x, fs, Window::Rectangular, Detrend::None, None).expect("psd");
+        let mean_sq = x.iter().map(|v| v * v).sum::<f64>() / n as f64;
+        let total: f64 = s.values.iter().sum::<f64>() * s.df_hz();
+        assert!((total - mean_sq).abs() < 1e-12 * mean_sq, "n = {n}");
+        // The paper's |F|²/N over all N bins sums to Σx²: fold the one-sided half back.
+        let p = paper_psd(&x, fs).expect("paper psd");
+        let folded: f64 = p
+            .values
+            .iter()
+            .enumerate()
+            .map(|(k, v)| {
+                if k == 0 || (n % 2 == 0 && k == n / 2) {
+                    *v
+                } else {
+                    2.0 * v
+                }
+            })
+            .sum();
+        let sum_sq = energy::sum_sq(&x);
+        assert!((folded - sum_sq).abs() < 1e-12 * sum_sq);
+    }
+}
+
+#[test]
+fn a_sine_of_amplitude_a_carries_a_squared_over_two() {
+    let fs = 128.0;
+    let a = 0.03;
+    for f0 in [7.0, 7.13, 14.4] {
+        let x: Vec<f64> = (0..128 * 64)
+            .map(|k| a * (2.0 * PI * f0 * k as f64 / fs).sin())
+            .collect();
+        for window in [Window::Hann, Window::Hamming, Window::Blackman] {
+            let s = welch(
+                &x,
+                fs,
+                &WelchConfig {
+                    window,
+                    nperseg: 1024,
+                    ..WelchConfig::default()
+                },
+            )
+            .expect("welch");
+            let power = energy::band_power(&s, f0 - 1.0, f0 + 1.0);
+            assert!(
+                (power / (a * a / 2.0) - 1.0).abs() < 0.01,
+                "{f0} Hz {window:?}: {power}"
+            );
+            let peak = find_peaks(&s.freqs_hz, &s.values, &PeakOptions::default())[0];
+            assert!(
+                (peak.freq_hz - f0).abs() < 0.01,
+                "{f0} Hz: peak at {}",
+                peak.freq_hz
+            );
+        }
+    }
+}
+
+#[test]
+fn welch_mean_and_median_estimate_white_noise_level() {
+    let fs = 128.0;
+    let model = SensorModel {
+        resolution_bits: 0,
+        ..SensorModel::default()
+    };
+    let x = model.measure(&vec![0.0; 128 * 600], fs, 7).expect("noise");
+    let sigma = model.noise_rms_m_per_s2();
+    let level = 2.0 * sigma * sigma / fs;
+    for average in [Average::Mean, Average::Median] {
+        let s = welch(
+            &x,
+            fs,
+            &WelchConfig {
+                nperseg: 256,
+                average,
+                ..WelchConfig::default()
+            },
+        )
+        .expect("welch");
+        let interior = &s.values[5..s.values.len() - 5];
+        let mean = interior.iter().sum::<f64>() / interior.len() as f64;
+        assert!(
+            (mean / level - 1.0).abs() < 0.03,
+            "{average:?}: {mean} vs {level}"
+        );
+    }
+}
+
+#[test]
+fn spectrogram_keeps_the_papers_resolution_at_any_rate() {
+    for (fs, nperseg, noverlap) in [
+        (128.0, 128, 120),
+        (51200.0 / 7.0, 7314, 6857),
+        (400.0, 400, 375),
+    ] {
+        let stft = Stft::new(&SpectrogramConfig::default(), fs).expect("plan");
+        assert_eq!(
+            (stft.nperseg(), stft.noverlap()),
+            (nperseg, noverlap),
+            "fs {fs}"
+        );
+    }
+    let cfg = SpectrogramConfig {
+        segment: Length::Samples(128),
+        overlap: Length::Samples(120),
+        ..SpectrogramConfig::default()
+    };
+    let mut stft = Stft::new(&cfg, 128.0).expect("plan");
+    let x = signal(2560, 128.0);
+    let s = stft.spectrogram(&x).expect("spectrogram");
+    // scipy: (n − noverlap) / step frames, centred at (nperseg/2 + k·step)/fs.
+    assert_eq!(s.times_s.len(), (2560 - 120) / 8);
+    assert!(
+        (s.times_s[0] - 0.5).abs() < 1e-12
+            && (s.times_s[1] - s.times_s[0] - 8.0 / 128.0).abs() < 1e-12
+    );
+    // Streaming gives the same frames.
+    let mut rows = Vec::new();
+    stft.for_each_frame(&x, |_, p| rows.extend_from_slice(p))
+        .expect("stream");
+    assert_eq!(rows, s.psd);
+}
+
+#[test]
+fn ridges_follow_a_stepped_sine() {
+    let fs = 128.0;
+    let steps = [6.0, 8.0, 10.0, 12.0];
+    let x: Vec<f64> = (0..(128 * 40))
+        .map(|k| {
+            let t = k as f64 / fs;
+            let f = steps[((t / 10.0) as usize).min(3)];
+            (2.0 * PI * f * t).sin()
+        })
+        .collect();
+    let mut stft = Stft::new(&SpectrogramConfig::default(), fs).expect("plan");
+    let s = stft.spectrogram(&x).expect("spectrogram");
+    let ridges = track_ridges(&s, &RidgeOptions::default());
+    // One ridge follows the drive through its steps; nothing else lives long.
+    let main = &ridges[0];
+    assert!(main.start_s() < 1.0 && main.end_s() > 39.0);
+    for (i, f) in steps.iter().enumerate() {
+        let t_mid = 10.0 * i as f64 + 5.0;
+        let k = main
+            .times_s
+            .iter()
+            .position(|t| *t >= t_mid)
+            .expect("frame");
+        assert!(
+            (main.freqs_hz[k] - f).abs() < 0.05,
+            "at {t_mid} s: {} vs {f}",
+            main.freqs_hz[k]
+        );
+    }
+    assert!(
+        ridges[1..]
+            .iter()
+            .all(|r| r.times_s.len() < main.times_s.len() / 4)
+    );
+}
+
+#[test]
+fn sensor_model_noise_quantisation_clipping_and_decimation() {
+    let m = SensorModel::default();
+    assert!((m.noise_rms_m_per_s2() - 25e-6 * 9.80665 * 8.0).abs() < 1e-15);
+    assert!((m.lsb_m_per_s2() - 16.0 * 9.80665 / 1048576.0).abs() < 1e-18);
+    let y = m.measure(&[1000.0, -1000.0, 0.0], 128.0, 0).expect("clip");
+    assert!(
+        (y[0] - 8.0 * 9.80665).abs() < m.lsb_m_per_s2()
+            && (y[1] + 8.0 * 9.80665).abs() < m.lsb_m_per_s2()
+    );
+    for v in &y {
+        assert!(((v / m.lsb_m_per_s2()).round() * m.lsb_m_per_s2() - v).abs() < 1e-12);
+    }
+    // Decimating 1024 Hz → 128 Hz keeps a 10 Hz sine and removes a 100 Hz one (aliasing to 28 Hz).
+    let fine: Vec<f64> = (0..1024 * 8)
+        .map(|k| {
+            let t = k as f64 / 1024.0;
+            (2.0 * PI * 10.0 * t).sin() + (2.0 * PI * 100.0 * t).sin()
+        })
+        .collect();
+    let coarse = decimate(&fine, 8);
+    let s = periodogram(&coarse[64..960], 128.0, Window::Hann, Detrend::Mean, None).expect("psd");
+    let keep = energy::band_power(&s, 9.0, 11.0);
+    let alias = energy::band_power(&s, 27.0, 29.0);
+    assert!(
+        (keep / 0.5 - 1.0).abs() < 0.02 && alias < 1e-6 * keep,
+        "{keep} {alias}"
+    );
+    assert!(m.measure(&fine, 1000.0, 0).is_err());
+}
+
+#[test]
+fn bad_input_is_an_error_not_a_panic() {
+    assert_eq!(
+        welch(&[0.0; 100], 128.0, &WelchConfig::default()),
+        Err(SignalError::TooShort {
+            samples: 100,
+            window: 256
+        })
+    );
+    assert!(matches!(
+        periodogram(
+            &[0.0, f64::NAN, 1.0],
+            128.0,
+            Window::Hann,
+            Detrend::Mean,
+            None
+        ),
+        Err(SignalError::NonFinite { index: 1, .. })
+    ));
+    let cfg = SpectrogramConfig {
+        overlap: Length::Seconds(2.0),
+        ..SpectrogramConfig::default()
+    };
+    assert!(Stft::new(&cfg, 128.0).is_err());
+}
