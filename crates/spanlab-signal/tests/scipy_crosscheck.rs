@@ -16,7 +16,9 @@ fn samples(n: usize, fs: f64) -> Vec<f64> {
     let mut state = 987654321u64;
     (0..n)
         .map(|k| {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             let r = (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
             let t = k as f64 / fs;
             0.02 * (2.0 * std::f64::consts::PI * 7.1 * t).sin()
@@ -30,7 +32,7 @@ fn samples(n: usize, fs: f64) -> Vec<f64> {
 fn scipy_name(w: Window) -> serde_json::Value {
     match w {
         Window::Hann => json!("hann"),
-X
+        Window::HannSymmetric => unreachable!("scipy's named windows are periodic"),
         Window::Hamming => json!("hamming"),
         Window::Blackman => json!("blackman"),
         Window::Rectangular => json!("boxcar"),
@@ -54,7 +56,9 @@ fn spectra_agree_with_scipy_signal() {
         .map(|o| o.status.success())
         .unwrap_or(false);
     if !has_scipy {
-        let msg = format!("scipy cross-check skipped: `{python}` cannot import scipy.signal (set SPANLAB_PYTHON)");
+        let msg = format!(
+            "scipy cross-check skipped: `{python}` cannot import scipy.signal (set SPANLAB_PYTHON)"
+        );
         assert!(std::env::var("CI").as_deref() != Ok("true"), "{msg}");
         eprintln!("{msg}");
         return;
@@ -62,12 +66,19 @@ fn spectra_agree_with_scipy_signal() {
     let fs = 128.0;
     let x = samples(3001, fs);
     let mut cases = Vec::new();
-    for window in [Window::Hann, Window::Hamming, Window::Blackman, Window::Rectangular] {
+    for window in [
+        Window::Hann,
+        Window::Hamming,
+        Window::Blackman,
+        Window::Rectangular,
+    ] {
         for detrend in [Detrend::None, Detrend::Mean, Detrend::Linear] {
             let s = periodogram(&x, fs, window, detrend, None).expect("periodogram");
-            cases.push(json!({"kind": "periodogram", "name": format!("periodogram {window:?} {detrend:?}"),
+            cases.push(
+                json!({"kind": "periodogram", "name": format!("periodogram {window:?} {detrend:?}"),
                 "x": x, "fs": fs, "window": scipy_name(window), "detrend": detrend_name(detrend),
-                "freqs": s.freqs_hz, "values": s.values, "tol": 1e-9}));
+                "freqs": s.freqs_hz, "values": s.values, "tol": 1e-9}),
+            );
         }
     }
     let s = periodogram(&x, fs, Window::Hann, Detrend::Mean, Some(4096)).expect("padded");
@@ -79,7 +90,14 @@ fn spectra_agree_with_scipy_signal() {
         (Average::Mean, 500, 375, Some(1024)),
         (Average::Median, 333, 100, None),
     ] {
-        let cfg = WelchConfig { window: Window::Hann, nperseg, noverlap: Some(noverlap), nfft, detrend: Detrend::Mean, average };
+        let cfg = WelchConfig {
+            window: Window::Hann,
+            nperseg,
+            noverlap: Some(noverlap),
+            nfft,
+            detrend: Detrend::Mean,
+            average,
+        };
         let s = welch(&x, fs, &cfg).expect("welch");
         cases.push(json!({"kind": "welch", "name": format!("welch {average:?} {nperseg}/{noverlap}/{nfft:?}"),
             "x": x, "fs": fs, "window": "hann", "nperseg": nperseg, "noverlap": noverlap, "nfft": nfft,
@@ -91,8 +109,17 @@ fn spectra_agree_with_scipy_signal() {
         (Window::Hamming, 100, 60, Some(256), Detrend::Linear),
         (Window::Blackman, 64, 0, None, Detrend::None),
     ] {
-        let cfg = SpectrogramConfig { window, segment: Length::Samples(nperseg), overlap: Length::Samples(noverlap), nfft, detrend };
-        let s = Stft::new(&cfg, fs).expect("plan").spectrogram(&x).expect("spectrogram");
+        let cfg = SpectrogramConfig {
+            window,
+            segment: Length::Samples(nperseg),
+            overlap: Length::Samples(noverlap),
+            nfft,
+            detrend,
+        };
+        let s = Stft::new(&cfg, fs)
+            .expect("plan")
+            .spectrogram(&x)
+            .expect("spectrogram");
         cases.push(json!({"kind": "spectrogram", "name": format!("spectrogram {window:?} {nperseg}/{noverlap}/{nfft:?} {detrend:?}"),
             "x": x, "fs": fs, "window": scipy_name(window), "nperseg": nperseg, "noverlap": noverlap, "nfft": nfft,
             "detrend": detrend_name(detrend), "freqs": s.freqs_hz, "times": s.times_s, "values": s.psd, "tol": 1e-9}));
@@ -102,7 +129,11 @@ fn spectra_agree_with_scipy_signal() {
     let path = dir.join("cases.json");
     std::fs::write(&path, serde_json::to_string(&cases).expect("json")).expect("write cases");
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/scipy_crosscheck.py");
-    let out = Command::new(&python).arg(script).arg(&path).output().expect("run python");
+    let out = Command::new(&python)
+        .arg(script)
+        .arg(&path)
+        .output()
+        .expect("run python");
     let text = String::from_utf8_lossy(&out.stdout);
     println!("{text}{}", String::from_utf8_lossy(&out.stderr));
     let _ = std::fs::remove_dir_all(&dir);
