@@ -56,7 +56,7 @@ fn periodogram_matches_a_naive_dft() {
                 im += (xv - mean) * wv * a.sin();
             }
             let p = (re * re + im * im) / (fs * s2);
-            if k == 0 || (n % 2 == 0 && k == n / 2) {
+            if k == 0 || (n.is_multiple_of(2) && k == n / 2) {
                 p
             } else {
                 2.0 * p
@@ -83,7 +83,7 @@ fn parseval_holds_for_the_density_and_the_papers_psd() {
             .iter()
             .enumerate()
             .map(|(k, v)| {
-                if k == 0 || (n % 2 == 0 && k == n / 2) {
+                if k == 0 || (n.is_multiple_of(2) && k == n / 2) {
                     *v
                 } else {
                     2.0 * v
