@@ -10,7 +10,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
     name = "spanlab",
     version,
     about,
-    after_help = "Examples:\n  spanlab eigen --json\n  spanlab design\n  spanlab simulate --out out/paper.csv --set moving_mass.mass_kg=18\n  spanlab simulate --out out/dh.csv --tmd den-hartog --solver zoh --json"
+    after_help = "Examples:\n  spanlab eigen --json\n  spanlab design\n  spanlab simulate --out out/paper.csv --set moving_mass.mass_kg=18\n  spanlab simulate --out out/dh.csv --tmd den-hartog --solver zoh --json\n  spanlab analyze out/paper.csv --json"
 )]
 pub struct Cli {
     /// Options every command shares.
@@ -56,6 +56,11 @@ pub enum Command {
     /// Optimal TMD parameters by the paper's Table 1 rules for the configured beam and TMD mass.
     #[command(after_help = "Example:\n  spanlab design --json")]
     Design,
+    /// Analyse acceleration records (CSV) for a split fundamental, i.e. a TMD at work.
+    #[command(
+        after_help = "Examples:\n  spanlab analyze out/paper.csv --json\n  spanlab analyze rec.csv --fs 400 --unit g --f0-hz 9.8 --channel a0"
+    )]
+    Analyze(AnalyzeArgs),
 }
 
 /// Which TMDs a simulation carries.
@@ -100,4 +105,37 @@ pub struct EigenArgs {
     /// Hold the moving mass at this position (m from the entry support); default: no mass.
     #[arg(long, value_name = "X")]
     pub mass_at_m: Option<f64>,
+}
+
+/// Units of input acceleration columns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum UnitChoice {
+    /// m/s².
+    #[value(name = "m/s2")]
+    MPerS2,
+    /// Standard gravity, 9.80665 m/s².
+    G,
+}
+
+/// `spanlab analyze`.
+#[derive(Debug, Args)]
+pub struct AnalyzeArgs {
+    /// CSV files with a header row; a `time_s` column gives the time base.
+    #[arg(required = true, value_name = "FILE")]
+    pub files: Vec<PathBuf>,
+    /// Analyse only these channels (repeatable; default: every column but time_s).
+    #[arg(long = "channel", value_name = "NAME")]
+    pub channels: Vec<String>,
+    /// The bare span's expected fundamental in Hz (default: the model's, for the configured beam).
+    #[arg(long, value_name = "F")]
+    pub f0_hz: Option<f64>,
+    /// Unit of the acceleration columns.
+    #[arg(long, value_enum, default_value_t = UnitChoice::MPerS2)]
+    pub unit: UnitChoice,
+    /// Sampling rate in Hz, for files without a `time_s` column.
+    #[arg(long, value_name = "HZ")]
+    pub fs: Option<f64>,
+    /// Seconds of free vibration at the end of each record for the tail test (0: none).
+    #[arg(long, value_name = "S", default_value_t = 2.5)]
+    pub tail_s: f64,
 }

@@ -5,6 +5,7 @@ mod args;
 mod commands;
 mod config;
 mod output;
+mod records;
 
 use clap::Parser;
 
@@ -32,6 +33,7 @@ fn main() -> std::process::ExitCode {
             Command::Simulate(a) => commands::simulate::run(&ctx, a),
             Command::Eigen(a) => commands::eigen::run(&ctx, a),
             Command::Design => commands::design::run(&ctx),
+            Command::Analyze(a) => commands::analyze::run(&ctx, a),
         }
     })();
     match result {

@@ -176,3 +176,98 @@ fn a_config_file_is_read_and_validated() {
     assert_eq!(r.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&r.stderr).contains("light.toml"));
 }
+
+#[test]
+fn analyze_finds_the_split_with_the_tmd_and_none_without() {
+    let with = scratch("with.csv");
+    let bare = scratch("bare-for-analyze.csv");
+    let (w, b) = (with.to_str().expect("utf8"), bare.to_str().expect("utf8"));
+    assert!(spanlab(&["simulate", "--out", w, "-q"]).status.success());
+    assert!(
+        spanlab(&["simulate", "--out", b, "--tmd", "none", "-q"])
+            .status
+            .success()
+    );
+    let v = json(&["analyze", w, b, "--json"]);
+    let recs = v["records"].as_array().expect("records");
+    assert_eq!(recs.len(), 2);
+    assert_eq!(recs[0]["tmd_present"], true);
+    for ch in recs[0]["channels"]
+        .as_array()
+        .expect("channels")
+        .iter()
+        .take(2)
+    {
+        let s = &ch["split"];
+        let (lo, hi) = (
+            s["f_low_hz"].as_f64().expect("lo"),
+            s["f_high_hz"].as_f64().expect("hi"),
+        );
+        assert!(
+            (lo - 7.0).abs() < 0.5 && (hi - 14.4).abs() < 0.5,
+            "{}: {lo} {hi}",
+            ch["name"]
+        );
+        assert!(
+            s["f_tmd_est_hz"].as_f64().expect("ft") > 9.0
+                && s["mass_ratio_est"].as_f64().expect("mu") > 0.3
+        );
+    }
+    assert_eq!(recs[1]["tmd_present"], false);
+    for ch in recs[1]["channels"].as_array().expect("channels") {
+        assert!(ch["split"]["f_high_hz"].is_null());
+        let p = ch["peaks_hz"][0].as_f64().expect("peak");
+        assert!((p - 9.8).abs() < 0.5, "bare peak {p}");
+    }
+    // --channel keeps only the named columns.
+    let v = json(&["analyze", w, "--channel", "acc_Q3_m_per_s2", "--json"]);
+    assert_eq!(
+        v["records"][0]["channels"]
+            .as_array()
+            .expect("channels")
+            .len(),
+        1
+    );
+}
+
+#[test]
+fn analyze_errors_name_the_file_the_line_and_the_fix() {
+    let cases: [(&str, String, &str); 6] = [
+        (
+            "nan.csv",
+            format!("time_s,a\n0,1\n0.0078125,NaN\n"),
+            "line 3",
+        ),
+        (
+            "uneven.csv",
+            format!("time_s,a\n0,1\n0.0078125,2\n0.03,3\n0.0390625,1\n"),
+            "uneven time step",
+        ),
+        ("notime.csv", format!("a,b\n1,2\n3,4\n"), "--fs"),
+        (
+            "short.csv",
+            format!(
+                "time_s,a\n{}",
+                (0..50)
+                    .map(|k| format!("{},0.1\n", k as f64 / 128.0))
+                    .collect::<String>()
+            ),
+            "two analysis windows",
+        ),
+        (
+            "text.csv",
+            format!("time_s,a\n0,1\n0.0078125,abc\n"),
+            "`abc` is not a number",
+        ),
+        ("noheader.csv", format!("0,1\n0.0078125,2\n"), "header row"),
+    ];
+    for (name, body, needle) in cases {
+        let p = scratch(name);
+        std::fs::write(&p, body).expect("write");
+        let r = spanlab(&["analyze", p.to_str().expect("utf8")]);
+        assert_eq!(r.status.code(), Some(1), "{name}");
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert!(err.contains(name) || needle == "--fs", "{name}: {err}");
+        assert!(err.contains(needle), "{name}: {err}");
+    }
+}

@@ -4,7 +4,8 @@
 use std::sync::Arc;
 
 use num_complex::Complex64;
-use rustfft::{Fft, FftPlanner};
+use realfft::{RealFftPlanner, RealToComplex};
+use rustfft::FftPlanner;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{SignalError, check_finite};
@@ -37,9 +38,9 @@ pub struct SegmentPsd {
     window: Vec<f64>,
     detrend: Detrend,
     scale: f64,
-    fft: Arc<dyn Fft<f64>>,
-    seg: Vec<f64>,
-    buf: Vec<Complex64>,
+    fft: Arc<dyn RealToComplex<f64>>,
+    input: Vec<f64>,
+    spectrum: Vec<Complex64>,
     scratch: Vec<Complex64>,
     out: Vec<f64>,
 }
@@ -77,17 +78,17 @@ impl SegmentPsd {
         }
         let w = window.coefficients(nperseg);
         let s2: f64 = w.iter().map(|v| v * v).sum();
-        let fft = FftPlanner::new().plan_fft_forward(nfft);
-        let scratch = vec![Complex64::new(0.0, 0.0); fft.get_inplace_scratch_len()];
+        let fft = RealFftPlanner::<f64>::new().plan_fft_forward(nfft);
+        let scratch = fft.make_scratch_vec();
         Ok(Self {
             nperseg,
             nfft,
             window: w,
             detrend,
             scale: 1.0 / (fs_hz * s2),
+            input: fft.make_input_vec(),
+            spectrum: fft.make_output_vec(),
             fft,
-            seg: vec![0.0; nperseg],
-            buf: vec![Complex64::new(0.0, 0.0); nfft],
             scratch,
             out: vec![0.0; nfft / 2 + 1],
         })
@@ -100,22 +101,26 @@ impl SegmentPsd {
 
     /// The one-sided density of one segment (`x.len() == nperseg`), in units²/Hz.
     pub fn psd(&mut self, x: &[f64]) -> &[f64] {
-        self.seg.copy_from_slice(&x[..self.nperseg]);
-        self.detrend.apply(&mut self.seg);
-        for (b, (s, w)) in self.buf.iter_mut().zip(self.seg.iter().zip(&self.window)) {
-            *b = Complex64::new(s * w, 0.0);
+        let x = &x[..self.nperseg];
+        // Trend a + b (i − i_mid), removed while windowing in one pass.
+        let (a, b, mid) = self.detrend.line(x);
+        for (i, ((inp, xv), w)) in self.input.iter_mut().zip(x).zip(&self.window).enumerate() {
+            *inp = (xv - a - b * (i as f64 - mid)) * w;
         }
-        for b in &mut self.buf[self.nperseg..] {
-            *b = Complex64::new(0.0, 0.0);
+        self.input[self.nperseg..].iter_mut().for_each(|v| *v = 0.0);
+        // The buffers come from the plan, so their lengths match and this cannot fail.
+        let _ =
+            self.fft
+                .process_with_scratch(&mut self.input, &mut self.spectrum, &mut self.scratch);
+        // One-sided: double all but DC and (for even nfft) the Nyquist bin.
+        let two = 2.0 * self.scale;
+        for (o, c) in self.out.iter_mut().zip(&self.spectrum) {
+            *o = c.norm_sqr() * two;
         }
-        self.fft
-            .process_with_scratch(&mut self.buf, &mut self.scratch);
-        let last = self.nfft / 2;
-        for (k, o) in self.out.iter_mut().enumerate() {
-            let p = self.buf[k].norm_sqr() * self.scale;
-            // One-sided: double all but DC and (for even nfft) the Nyquist bin.
-            let double = k != 0 && !(self.nfft.is_multiple_of(2) && k == last);
-            *o = if double { 2.0 * p } else { p };
+        self.out[0] *= 0.5;
+        if self.nfft.is_multiple_of(2) {
+            let last = self.nfft / 2;
+            self.out[last] *= 0.5;
         }
         &self.out
     }

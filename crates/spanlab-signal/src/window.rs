@@ -58,33 +58,46 @@ pub enum Detrend {
     Linear,
 }
 
-impl Detrend {
-    /// Removes the trend from `x` in place.
-    pub fn apply(self, x: &mut [f64]) {
-        let n = x.len();
-        if n == 0 {
-            return;
+/// Σx with eight independent partial sums (no serial dependency chain; also a little more
+/// accurate than one running sum).
+fn sum(x: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 8];
+    let chunks = x.chunks_exact(8);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for (a, v) in acc.iter_mut().zip(c) {
+            *a += v;
         }
+    }
+    acc.iter().sum::<f64>() + rest.iter().sum::<f64>()
+}
+
+impl Detrend {
+    /// The trend of `x` as (a, b, i_mid): x_i ≈ a + b (i − i_mid).
+    pub fn line(self, x: &[f64]) -> (f64, f64, f64) {
+        let n = x.len();
+        let mid = (n as f64 - 1.0) / 2.0;
         match self {
-            Detrend::None => {}
-            Detrend::Mean => {
-                let mean = x.iter().sum::<f64>() / n as f64;
-                x.iter_mut().for_each(|v| *v -= mean);
-            }
+            Detrend::None => (0.0, 0.0, mid),
+            Detrend::Mean => (sum(x) / n.max(1) as f64, 0.0, mid),
             Detrend::Linear => {
-                let tm = (n as f64 - 1.0) / 2.0;
-                let ym = x.iter().sum::<f64>() / n as f64;
+                let ym = sum(x) / n.max(1) as f64;
                 let (mut sxy, mut sxx) = (0.0, 0.0);
                 for (i, y) in x.iter().enumerate() {
-                    let d = i as f64 - tm;
+                    let d = i as f64 - mid;
                     sxy += d * (y - ym);
                     sxx += d * d;
                 }
-                let slope = if sxx > 0.0 { sxy / sxx } else { 0.0 };
-                for (i, y) in x.iter_mut().enumerate() {
-                    *y -= ym + slope * (i as f64 - tm);
-                }
+                (ym, if sxx > 0.0 { sxy / sxx } else { 0.0 }, mid)
             }
+        }
+    }
+
+    /// Removes the trend from `x` in place.
+    pub fn apply(self, x: &mut [f64]) {
+        let (a, b, mid) = self.line(x);
+        for (i, v) in x.iter_mut().enumerate() {
+            *v -= a + b * (i as f64 - mid);
         }
     }
 }

@@ -1,5 +1,6 @@
 //! What each command does, apart from its clap grammar.
 
+pub mod analyze;
 pub mod design;
 pub mod eigen;
 pub mod simulate;
