@@ -235,15 +235,15 @@ fn analyze_errors_name_the_file_the_line_and_the_fix() {
     let cases: [(&str, String, &str); 6] = [
         (
             "nan.csv",
-            format!("time_s,a\n0,1\n0.0078125,NaN\n"),
+            "time_s,a\n0,1\n0.0078125,NaN\n".to_string(),
             "line 3",
         ),
         (
             "uneven.csv",
-            format!("time_s,a\n0,1\n0.0078125,2\n0.03,3\n0.0390625,1\n"),
+            "time_s,a\n0,1\n0.0078125,2\n0.03,3\n0.0390625,1\n".to_string(),
             "uneven time step",
         ),
-        ("notime.csv", format!("a,b\n1,2\n3,4\n"), "--fs"),
+        ("notime.csv", "a,b\n1,2\n3,4\n".to_string(), "--fs"),
         (
             "short.csv",
             format!(
@@ -256,10 +256,14 @@ fn analyze_errors_name_the_file_the_line_and_the_fix() {
         ),
         (
             "text.csv",
-            format!("time_s,a\n0,1\n0.0078125,abc\n"),
+            "time_s,a\n0,1\n0.0078125,abc\n".to_string(),
             "`abc` is not a number",
         ),
-        ("noheader.csv", format!("0,1\n0.0078125,2\n"), "header row"),
+        (
+            "noheader.csv",
+            "0,1\n0.0078125,2\n".to_string(),
+            "header row",
+        ),
     ];
     for (name, body, needle) in cases {
         let p = scratch(name);
