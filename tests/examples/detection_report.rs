@@ -17,7 +17,7 @@ fn main() {
 fn report(cases: &[Case], sensor: &SensorModel, which: Channels) {
     let n = cases.len();
     let (mut tp, mut fp, mut tn, mut fneg) = (0, 0, 0, 0);
-    let (mut ft_err, mut mu_err, mut k) = (Vec::new(), Vec::new(), 0);
+    let (mut ft_err, mut mu_err, mut k, mut tail_used) = (Vec::new(), Vec::new(), 0, 0);
     for c in cases {
         let r = detect(c, sensor, which);
         match (c.tmd_present(), r.tmd_present) {
@@ -29,6 +29,9 @@ fn report(cases: &[Case], sensor: &SensorModel, which: Channels) {
         if c.tmd_present() && r.tmd_present {
             let t = &c.scenario.tmds[0];
             let ch = &r.channels[0].split;
+            if ch.inversion_source == Some("tail") {
+                tail_used += 1;
+            }
             if let (Some(ft), Some(mu)) = (ch.f_tmd_est_hz, ch.mass_ratio_est) {
                 let truth_ft = t.frequency_hz.unwrap_or(0.0);
                 let beam_mass = c.scenario.beam.density_kg_per_m3
@@ -65,7 +68,7 @@ fn report(cases: &[Case], sensor: &SensorModel, which: Channels) {
     let (fm, f90) = stats(&mut ft_err);
     let (mm, m90) = stats(&mut mu_err);
     println!(
-        "inversion on {k} detected TMD records (L1 channel): f_t error median {:+.1} %, |error| 90th pct {:.1} %; mu_m error median {:+.1} %, 90th pct {:.1} %",
+        "inversion on {k} detected TMD records (L1 channel; {tail_used} from the free tail): f_t error median {:+.1} %, |error| 90th pct {:.1} %; mu_m error median {:+.1} %, |error| 90th pct {:.1} %",
         100.0 * fm,
         100.0 * f90,
         100.0 * mm,

@@ -116,6 +116,10 @@ pub struct Split {
     pub f_tmd_est_hz: Option<f64>,
     /// Estimated modal mass ratio μ_m.
     pub mass_ratio_est: Option<f64>,
+    /// Where the pair used for the inversion comes from: `tail` (the free-vibration tail,
+    /// where the frequencies are the free system's) or `record` (the whole record's PSD,
+    /// whose peaks the mass on the span pulls down). None without a pair.
+    pub inversion_source: Option<&'static str>,
 }
 
 /// One channel's analysis.
@@ -215,6 +219,7 @@ pub fn identify_channel(
         upper_snr_db: None,
         f_tmd_est_hz: None,
         mass_ratio_est: None,
+        inversion_source: None,
     };
     if let (Some(hi), Some(lo), Some(top)) = (high, low, strongest) {
         let trough = psd
@@ -253,6 +258,7 @@ pub fn identify_channel(
             upper_snr_db: Some(snr),
             f_tmd_est_hz: Some(ft),
             mass_ratio_est: Some(mu),
+            inversion_source: Some("record"),
         };
     }
     let (upper_ridge_fraction, tail) =
@@ -269,12 +275,65 @@ pub fn identify_channel(
             split.f_low_hz = Some(f_tail);
         }
     }
+    if split.tmd_present
+        && let Some((lo, hi)) = tail_pair(x, fs_hz, cfg)
+    {
+        let (ft, mu) = invert_split(lo, hi, fs);
+        split.f_low_hz = Some(lo);
+        split.f_high_hz = Some(hi);
+        split.f_tmd_est_hz = Some(ft);
+        split.mass_ratio_est = Some(mu);
+        split.inversion_source = Some("tail");
+    }
     Ok(ChannelResult {
         name: name.to_string(),
         peaks_hz: peaks.iter().map(|p| p.freq_hz).collect(),
         split,
         upper_ridge_fraction,
     })
+}
+
+/// The split pair in the free-vibration tail: the strongest peaks below and above f_s of the
+/// tail's periodogram (Hann, zero-padded 8×), each at least 6 dB above the tail's median level
+/// in the band and 6 dB prominent. None when the tail is off, too short or lacks either branch.
+fn tail_pair(x: &[f64], fs_hz: f64, cfg: &IdentifyConfig) -> Option<(f64, f64)> {
+    let m = (cfg.tail_s * fs_hz).round() as usize;
+    if cfg.tail_s <= 0.0 || m < 16 || m > x.len() {
+        return None;
+    }
+    let tail = &x[x.len() - m..];
+    let nfft = (8 * m).next_power_of_two();
+    let p =
+        spanlab_signal::periodogram(tail, fs_hz, Window::Hann, Detrend::Mean, Some(nfft)).ok()?;
+    let (lo_f, hi_f) = (cfg.band_low * cfg.f0_hz, cfg.band_high * cfg.f0_hz);
+    let peaks = find_peaks(
+        &p.freqs_hz,
+        &p.values,
+        &PeakOptions {
+            f_min_hz: lo_f,
+            f_max_hz: hi_f,
+            min_prominence_db: 6.0,
+            max_peaks: 8,
+        },
+    );
+    let mut band: Vec<f64> = p
+        .freqs_hz
+        .iter()
+        .zip(&p.values)
+        .filter(|(f, _)| **f >= lo_f && **f <= hi_f)
+        .map(|(_, v)| *v)
+        .collect();
+    band.sort_by(f64::total_cmp);
+    let floor = to_db(*band.get(band.len() / 2)?);
+    let strong = |v: f64| to_db(v) - floor >= 6.0;
+    let fs = cfg.f0_hz;
+    let lo = peaks
+        .iter()
+        .find(|q| q.freq_hz < fs * (1.0 + 0.5 * cfg.upper_margin) && strong(q.value))?;
+    let hi = peaks
+        .iter()
+        .find(|q| q.freq_hz > fs * (1.0 + cfg.upper_margin) && strong(q.value))?;
+    Some((lo.freq_hz, hi.freq_hz))
 }
 
 /// From the spectrogram (the paper's settings): the fraction of frames with a ridge in the
