@@ -105,11 +105,12 @@ fn inversion_recovers_tmd_frequency_and_mass_ratio_from_an_exact_split() {
 
 #[test]
 fn inversion_on_simulated_records_is_within_its_reported_error() {
-    // The whole-record peaks are pulled down by the mass on the span, so f_t comes out low;
-    // the README reports the spread over the labelled set. Here: the paper case.
+    // The paper case: the pair comes from the free tail, where the frequencies are the free
+    // system's; the README reports the spread over the labelled set.
     let r = detect(&paper(true), &SensorModel::default(), Channels::Beam);
     let s = &r.channels[0].split;
     let (ft, mu) = (s.f_tmd_est_hz.expect("ft"), s.mass_ratio_est.expect("mu"));
-    assert!((ft / 10.54 - 1.0).abs() < 0.06, "f_t {ft}");
-    assert!((mu / 0.473 - 1.0).abs() < 0.2, "mu {mu}");
+    assert_eq!(s.inversion_source, Some("tail"));
+    assert!((ft / 10.54 - 1.0).abs() < 0.02, "f_t {ft}");
+    assert!((mu / 0.473 - 1.0).abs() < 0.1, "mu {mu}");
 }
