@@ -1,7 +1,7 @@
 //! Confusion matrix of the TMD detector on the labelled simulated set, and its limits
 //! (light and optimally damped TMDs): `cargo run --release -p spanlab-e2e --example detection_report`.
 
-use spanlab_e2e::{Case, Channels, detect, labelled_set};
+use spanlab_e2e::{Case, Channels, detect, detect_with, labelled_set};
 use spanlab_signal::SensorModel;
 
 fn main() {
@@ -9,17 +9,18 @@ fn main() {
     let cases = labelled_set(n, 2024);
     let sensor = SensorModel::default();
     for which in [Channels::BeamAndTmd, Channels::Beam] {
-        report(&cases, &sensor, which);
+        report(&cases, &sensor, which, false);
     }
+    report(&cases, &sensor, Channels::Beam, true);
     limits(&sensor);
 }
 
-fn report(cases: &[Case], sensor: &SensorModel, which: Channels) {
+fn report(cases: &[Case], sensor: &SensorModel, which: Channels, trace: bool) {
     let n = cases.len();
     let (mut tp, mut fp, mut tn, mut fneg) = (0, 0, 0, 0);
     let (mut ft_err, mut mu_err, mut k, mut tail_used) = (Vec::new(), Vec::new(), 0, 0);
     for c in cases {
-        let r = detect(c, sensor, which);
+        let r = detect_with(c, sensor, which, trace);
         match (c.tmd_present(), r.tmd_present) {
             (true, true) => tp += 1,
             (true, false) => fneg += 1,
@@ -49,7 +50,7 @@ fn report(cases: &[Case], sensor: &SensorModel, which: Channels) {
         }
     }
     println!(
-        "\nchannels: {which:?}; records: {n} (half with a TMD), G-Link-200 noise, roughness 0-3 um"
+        "\nchannels: {which:?}, model trace given: {trace}; records: {n} (half with a TMD), G-Link-200 noise, roughness 0-3 um"
     );
     println!("| truth \\ detected | TMD | no TMD |\n|---|---|---|");
     println!("| TMD | {tp} | {fneg} |\n| no TMD | {fp} | {tn} |");

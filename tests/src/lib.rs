@@ -3,7 +3,7 @@
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use spanlab_identify::{IdentifyConfig, RecordResult, identify_record};
+use spanlab_identify::{IdentifyConfig, RecordResult, Trace, identify_record};
 use spanlab_model::{Scenario, SolverOptions, simulate};
 use spanlab_signal::SensorModel;
 
@@ -65,6 +65,18 @@ pub enum Channels {
 /// Simulates a case, passes the channels through the sensor model (G-Link-200 by default)
 /// and runs the detector with f_s from the model of the bare beam.
 pub fn detect(case: &Case, sensor: &SensorModel, which: Channels) -> RecordResult {
+    detect_with(case, sensor, which, false)
+}
+
+/// As [`detect`]; with `use_trace`, the model's frozen-time trace of the crossing (the
+/// case's mass and speed, the paper's nominal TMD: the analyst knows the load, not the TMD)
+/// is given to the detector.
+pub fn detect_with(
+    case: &Case,
+    sensor: &SensorModel,
+    which: Channels,
+    use_trace: bool,
+) -> RecordResult {
     let r = simulate(&case.scenario, &SolverOptions::default()).expect("simulate");
     let sensor = SensorModel {
         seed: case.noise_seed,
@@ -89,5 +101,10 @@ pub fn detect(case: &Case, sensor: &SensorModel, which: Channels) -> RecordResul
         f0_hz: f0,
         ..IdentifyConfig::default()
     };
-    identify_record(&refs, fs, &cfg).expect("identify")
+    let trace = use_trace.then(|| {
+        let mut nominal = case.scenario.clone();
+        nominal.tmds = Scenario::default().tmds;
+        Trace::from_scenario(&nominal, 0.25).expect("trace")
+    });
+    identify_record(&refs, fs, &cfg, trace.as_ref()).expect("identify")
 }

@@ -114,3 +114,27 @@ fn inversion_on_simulated_records_is_within_its_reported_error() {
     assert!((ft / 10.54 - 1.0).abs() < 0.02, "f_t {ft}");
     assert!((mu / 0.473 - 1.0).abs() < 0.1, "mu {mu}");
 }
+
+#[test]
+fn the_models_trace_tells_the_paper_cases_apart() {
+    let sensor = SensorModel::default();
+    let with = spanlab_e2e::detect_with(&paper(true), &sensor, Channels::Beam, true);
+    let bare = spanlab_e2e::detect_with(&paper(false), &sensor, Channels::Beam, true);
+    for c in &with.channels {
+        assert!(
+            c.split.trace_score.expect("trace") > 0.9,
+            "{}: {:?}",
+            c.name,
+            c.split
+        );
+    }
+    for c in &bare.channels {
+        assert!(
+            c.split.trace_score.expect("trace") < 0.1,
+            "{}: {:?}",
+            c.name,
+            c.split
+        );
+    }
+    assert!(with.tmd_present && !bare.tmd_present);
+}

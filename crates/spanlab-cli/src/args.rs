@@ -138,4 +138,8 @@ pub struct AnalyzeArgs {
     /// Seconds of free vibration at the end of each record for the tail test (0: none).
     #[arg(long, value_name = "S", default_value_t = 2.5)]
     pub tail_s: f64,
+    /// Test the records against the model's frozen-time frequency trace of the configured
+    /// crossing (records must start when the mass enters, as `spanlab simulate` writes them).
+    #[arg(long)]
+    pub trace: bool,
 }

@@ -219,6 +219,14 @@ fn analyze_finds_the_split_with_the_tmd_and_none_without() {
         let p = ch["peaks_hz"][0].as_f64().expect("peak");
         assert!((p - 9.8).abs() < 0.5, "bare peak {p}");
     }
+    // The model's trace agrees.
+    let v = json(&["analyze", w, b, "--trace", "--json"]);
+    let t = |r: usize| {
+        v["records"][r]["channels"][0]["split"]["trace_score"]
+            .as_f64()
+            .expect("trace")
+    };
+    assert!(t(0) > 0.9 && t(1) < 0.1, "{} {}", t(0), t(1));
     // --channel keeps only the named columns.
     let v = json(&["analyze", w, "--channel", "acc_Q3_m_per_s2", "--json"]);
     assert_eq!(

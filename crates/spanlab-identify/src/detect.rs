@@ -1,6 +1,8 @@
 //! The split detector.
 
 use serde::{Deserialize, Serialize};
+
+use crate::trace::{Trace, trace_contrast_db};
 use spanlab_signal::{
     Detrend, PeakOptions, RidgeOptions, SignalError, SpectrogramConfig, Stft, WelchConfig, Window,
     find_peaks, to_db, track_ridges, welch,
@@ -94,7 +96,8 @@ pub struct Split {
     /// (1/2 at `snr_mid_db`, width 2 dB); it is 0 when no pair straddles f_s. The tail test
     /// (`tail_score`) is the product of a logistic term of the tail's dominant-frequency
     /// offset from f_s (1/2 at `tail_offset_mid`) and one of that peak's height above the
-    /// tail's noise floor (1/2 at 6 dB, width 2 dB).
+    /// tail's noise floor (1/2 at 6 dB, width 2 dB). With the model's frozen-time trace, the
+    /// trace test (`trace_score`) joins them: the score is the largest of the three.
     pub score: f64,
     /// The PSD test's score.
     pub psd_score: f64,
@@ -102,6 +105,10 @@ pub struct Split {
     pub tail_score: f64,
     /// Dominant frequency in the free-vibration tail, in Hz.
     pub f_tail_hz: Option<f64>,
+    /// The trace test's score, σ(C/2) with C the spectrogram's contrast (dB) between the
+    /// model's TMD pair and its bare fundamental over the crossing ([`trace_contrast_db`]);
+    /// None without a trace.
+    pub trace_score: Option<f64>,
     /// Lower branch f₋ in Hz.
     pub f_low_hz: Option<f64>,
     /// Upper branch f₊ in Hz.
@@ -159,12 +166,14 @@ fn logistic(x: f64) -> f64 {
     1.0 / (1.0 + (-x).exp())
 }
 
-/// Analyses one channel sampled at `fs_hz`.
+/// Analyses one channel sampled at `fs_hz`; `trace`, when given, is the model's frozen-time
+/// frequency trace on the record's clock.
 pub fn identify_channel(
     name: &str,
     x: &[f64],
     fs_hz: f64,
     cfg: &IdentifyConfig,
+    trace: Option<&Trace>,
 ) -> Result<ChannelResult, IdentifyError> {
     if !(cfg.f0_hz.is_finite() && cfg.f0_hz > 0.0 && cfg.f0_hz * cfg.band_high < fs_hz / 2.0) {
         return Err(IdentifyError::Invalid {
@@ -212,6 +221,7 @@ pub fn identify_channel(
         psd_score: 0.0,
         tail_score: 0.0,
         f_tail_hz: None,
+        trace_score: None,
         f_low_hz: None,
         f_high_hz: None,
         trough_depth_db: None,
@@ -251,6 +261,7 @@ pub fn identify_channel(
             psd_score: score,
             tail_score: 0.0,
             f_tail_hz: None,
+            trace_score: None,
             f_low_hz: Some(lo.freq_hz),
             f_high_hz: Some(hi.freq_hz),
             trough_depth_db: Some(depth),
@@ -261,8 +272,8 @@ pub fn identify_channel(
             inversion_source: Some("record"),
         };
     }
-    let (upper_ridge_fraction, tail) =
-        spectrogram_evidence(x, fs_hz, cfg, upper_edge).map_err(sig)?;
+    let (upper_ridge_fraction, tail, contrast) =
+        spectrogram_evidence(x, fs_hz, cfg, upper_edge, trace).map_err(sig)?;
     if let Some((f_tail, tail_snr)) = tail {
         let offset = (f_tail - fs).abs() / fs;
         let tail_score =
@@ -274,6 +285,12 @@ pub fn identify_channel(
         if split.f_low_hz.is_none() && tail_score >= 0.5 && f_tail < fs {
             split.f_low_hz = Some(f_tail);
         }
+    }
+    if let Some(c) = contrast {
+        let t = logistic(c / 2.0);
+        split.trace_score = Some(t);
+        split.score = split.score.max(t);
+        split.tmd_present = split.score >= 0.5;
     }
     if split.tmd_present
         && let Some((lo, hi)) = tail_pair(x, fs_hz, cfg)
@@ -339,17 +356,22 @@ fn tail_pair(x: &[f64], fs_hz: f64, cfg: &IdentifyConfig) -> Option<(f64, f64)> 
 /// From the spectrogram (the paper's settings): the fraction of frames with a ridge in the
 /// band that also hold one above `upper_edge`, and the free-vibration tail's dominant
 /// frequency with its height in dB above the tail's median level in the band.
+type Evidence = (f64, Option<(f64, f64)>, Option<f64>);
+
 fn spectrogram_evidence(
     x: &[f64],
     fs_hz: f64,
     cfg: &IdentifyConfig,
     upper_edge: f64,
-) -> Result<(f64, Option<(f64, f64)>), SignalError> {
+    trace: Option<&Trace>,
+) -> Result<Evidence, SignalError> {
     let mut stft = Stft::new(&SpectrogramConfig::default(), fs_hz)?;
     if x.len() < stft.nperseg() {
-        return Ok((0.0, None));
+        return Ok((0.0, None, None));
     }
     let s = stft.spectrogram(x)?;
+    let band = (cfg.band_low * cfg.f0_hz, cfg.band_high * cfg.f0_hz);
+    let contrast = trace.and_then(|t| trace_contrast_db(&s, t, band));
     let tail = tail_peak(
         &s,
         x.len() as f64 / fs_hz,
@@ -389,7 +411,7 @@ fn spectrogram_evidence(
     } else {
         n_up as f64 / n_any as f64
     };
-    Ok((fraction, tail))
+    Ok((fraction, tail, contrast))
 }
 
 /// The mean PSD of the frames lying wholly in the last `cfg.tail_s` seconds: its strongest
@@ -449,10 +471,11 @@ pub fn identify_record(
     channels: &[(&str, &[f64])],
     fs_hz: f64,
     cfg: &IdentifyConfig,
+    trace: Option<&Trace>,
 ) -> Result<RecordResult, IdentifyError> {
     let results = channels
         .iter()
-        .map(|(n, x)| identify_channel(n, x, fs_hz, cfg))
+        .map(|(n, x)| identify_channel(n, x, fs_hz, cfg, trace))
         .collect::<Result<Vec<_>, _>>()?;
     let score = results.iter().map(|c| c.split.score).fold(0.0, f64::max);
     Ok(RecordResult {

@@ -15,8 +15,10 @@
 //! f_t = f₋ f₊ / f_s and its modal mass ratio μ_m = (f₋² + f₊² − f_s²)/f_t² − 1.
 
 mod detect;
+mod trace;
 
 pub use detect::{
     ChannelResult, IdentifyConfig, IdentifyError, RecordResult, Split, identify_channel,
     identify_record, invert_split,
 };
+pub use trace::{Trace, trace_contrast_db};

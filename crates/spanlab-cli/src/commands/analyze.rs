@@ -31,6 +31,14 @@ pub fn run(ctx: &Context, a: &AnalyzeArgs) -> Result<()> {
     };
     ctx.log
         .debug(format!("expected bare fundamental f_s = {f0:.3} Hz"));
+    let trace = if a.trace {
+        Some(spanlab_identify::Trace::from_scenario(
+            &ctx.cfg.scenario(),
+            0.25,
+        )?)
+    } else {
+        None
+    };
     let scale = match a.unit {
         UnitChoice::MPerS2 => 1.0,
         UnitChoice::G => G_M_PER_S2,
@@ -71,7 +79,7 @@ pub fn run(ctx: &Context, a: &AnalyzeArgs) -> Result<()> {
                 rec.fs_hz
             );
         }
-        let result = identify_record(&refs, rec.fs_hz, &cfg)
+        let result = identify_record(&refs, rec.fs_hz, &cfg, trace.as_ref())
             .map_err(|e| anyhow!("{e}"))
             .with_context(|| format!("analysing {}", file.display()))?;
         records.push((file.clone(), rec.fs_hz, result));
