@@ -22,6 +22,7 @@ pub mod beam;
 pub mod design;
 pub mod eigen;
 pub mod error;
+mod frozen;
 mod linalg;
 pub mod response;
 pub mod roughness;

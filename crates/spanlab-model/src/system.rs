@@ -92,12 +92,18 @@ pub struct System {
     pub load: MovingLoad,
     /// Span length L in metres.
     pub length_m: f64,
-    /// Scale s_k used to balance the state: ω_i for modes, √(k_j/m_j) for TMDs (rad/s).
+    /// Natural frequency of each dof alone: ω_i for modes, √(k_j/m_j) for TMDs (rad/s).
     pub(crate) scale: Vec<f64>,
+    /// Balancing of the first-order state y = [d ⊙ q; e ⊙ q̇]: e_k = √(M₀)_kk, d_k = ω_k e_k.
+    /// It makes the state matrix's ∞-norm about the highest frequency (the TMD couplings,
+    /// m φ ω in plain coordinates, become √m φ ω), so exponentials need the fewest terms.
+    pub(crate) bal_d: Vec<f64>,
+    /// See `bal_d`.
+    pub(crate) bal_v: Vec<f64>,
     /// M, C, K without the moving mass (constant), assembled once.
-    free: Matrices,
+    pub(crate) free: Matrices,
     /// M₀⁻¹, the inverse of the constant mass matrix (n×n).
-    free_m_inv: Vec<f64>,
+    pub(crate) free_m_inv: Vec<f64>,
 }
 
 impl System {
@@ -138,6 +144,8 @@ impl System {
             length_m: s.beam.length_m,
             free: Matrices::new(modes.len() + tmds.len(), modes.len()),
             free_m_inv: Vec::new(),
+            bal_d: Vec::new(),
+            bal_v: Vec::new(),
             modes,
             tmds,
             scale,
@@ -160,6 +168,8 @@ impl System {
                 inv[i * n + j] = col[i];
             }
         }
+        system.bal_v = (0..n).map(|k| free.m[k * n + k].sqrt()).collect();
+        system.bal_d = (0..n).map(|k| system.scale[k] * system.bal_v[k]).collect();
         system.free = free;
         system.free_m_inv = inv;
         Ok(system)
@@ -261,15 +271,15 @@ impl System {
 
     /// The quasi-static part z_s = K₀⁻¹ F_g(x) of the response to the mass's weight at x = v t
     /// and its exact time derivatives, for the modal dofs (zero for the TMD dofs), with
-    /// K₀ = diag(ω_i²) and F_g = M g φ(x). Uses `mats`' mode-shape scratch, which
-    /// [`System::assemble`] has filled for the same x.
+    /// K₀ = diag(ω_i²) and F_g = M g φ(x), from the mode shapes φ, φ', φ'' at x.
     pub(crate) fn quasi_static(
         &self,
-        mats: &Matrices,
+        shapes: [&[f64]; 3],
         z: &mut [f64],
         zd: &mut [f64],
         zdd: &mut [f64],
     ) {
+        let [phi, dphi, ddphi] = shapes;
         let ld = &self.load;
         let w = ld.mass_kg * ld.gravity_m_per_s2;
         let v = ld.speed_m_per_s;
@@ -278,9 +288,9 @@ impl System {
         zdd.iter_mut().for_each(|e| *e = 0.0);
         for (i, om) in self.modes.omega_rad_per_s().iter().enumerate() {
             let c = w / (om * om);
-            z[i] = c * mats.phi[i];
-            zd[i] = c * v * mats.dphi[i];
-            zdd[i] = c * v * v * mats.ddphi[i];
+            z[i] = c * phi[i];
+            zd[i] = c * v * dphi[i];
+            zdd[i] = c * v * v * ddphi[i];
         }
     }
 
@@ -290,12 +300,21 @@ impl System {
         (t_s >= 0.0 && x <= self.length_m).then_some(x)
     }
 
-    /// Writes the balanced state [s ⊙ q; q̇] into the first 2n entries of `y`.
+    /// Writes the balanced state [d ⊙ q; e ⊙ q̇] into the first 2n entries of `y`.
     pub(crate) fn balance(&self, q: &[f64], qd: &[f64], y: &mut [f64]) {
         let n = self.n_dof();
         for i in 0..n {
-            y[i] = self.scale[i] * q[i];
-            y[n + i] = qd[i];
+            y[i] = self.bal_d[i] * q[i];
+            y[n + i] = self.bal_v[i] * qd[i];
+        }
+    }
+
+    /// The inverse of [`System::balance`].
+    pub(crate) fn unbalance(&self, y: &[f64], q: &mut [f64], qd: &mut [f64]) {
+        let n = self.n_dof();
+        for i in 0..n {
+            q[i] = y[i] / self.bal_d[i];
+            qd[i] = y[n + i] / self.bal_v[i];
         }
     }
 
@@ -307,9 +326,9 @@ impl System {
 
 /// Workspace for turning [`Matrices`] into a first-order, balanced state matrix.
 ///
-/// The state is y = [s ⊙ q; q̇] (dimension 2n) with s the balancing scale, so that
-/// ẏ = Ã y + g with Ã = [[0, S], [−M⁻¹K S⁻¹, −M⁻¹C]] and g = [0; M⁻¹F]; the norm of Ã is
-/// about the highest circular frequency, which keeps the exponential well conditioned.
+/// The state is y = [d ⊙ q; e ⊙ q̇] (dimension 2n, see `System::bal_d`), so that
+/// ẏ = Ã y + g with Ã = [[0, D E⁻¹], [−E M⁻¹K D⁻¹, −E M⁻¹C E⁻¹]] and g = [0; E M⁻¹F]; the
+/// norm of Ã is about the highest circular frequency, which keeps the exponential short.
 #[derive(Debug, Clone)]
 pub(crate) struct StateWork {
     chol: Vec<f64>,
@@ -382,8 +401,9 @@ impl System {
                 }
             }
         }
+        let (d, e) = (&self.bal_d, &self.bal_v);
         for i in 0..N {
-            a[i * ns + N + i] = self.scale[i];
+            a[i * ns + N + i] = d[i] / e[i];
         }
         for i in 0..N {
             let row = &minv[i * N..i * N + N];
@@ -393,14 +413,14 @@ impl System {
                     pk += row[k] * mats.k[k * N + j];
                     pc += row[k] * mats.c[k * N + j];
                 }
-                a[(N + i) * ns + j] = -pk / self.scale[j];
-                a[(N + i) * ns + N + j] = -pc;
+                a[(N + i) * ns + j] = -pk * e[i] / d[j];
+                a[(N + i) * ns + N + j] = -pc * e[i] / e[j];
             }
             let mut pf = 0.0;
             for k in 0..N {
                 pf += row[k] * mats.f[k];
             }
-            g[N + i] = pf;
+            g[N + i] = e[i] * pf;
         }
         Ok(())
     }
@@ -419,8 +439,9 @@ impl System {
         if !linalg::cholesky(&mut ws.chol, n) {
             return Err(ModelError::SingularMass { time_s });
         }
+        let (d, e) = (&self.bal_d, &self.bal_v);
         for i in 0..n {
-            a[i * ns + n + i] = self.scale[i];
+            a[i * ns + n + i] = d[i] / e[i];
         }
         for j in 0..n {
             for i in 0..n {
@@ -428,19 +449,21 @@ impl System {
             }
             linalg::chol_solve(&ws.chol, n, &mut ws.col);
             for i in 0..n {
-                a[(n + i) * ns + j] = -ws.col[i] / self.scale[j];
+                a[(n + i) * ns + j] = -ws.col[i] * e[i] / d[j];
             }
             for i in 0..n {
                 ws.col[i] = mats.c[i * n + j];
             }
             linalg::chol_solve(&ws.chol, n, &mut ws.col);
             for i in 0..n {
-                a[(n + i) * ns + n + j] = -ws.col[i];
+                a[(n + i) * ns + n + j] = -ws.col[i] * e[i] / e[j];
             }
         }
         ws.col.copy_from_slice(&mats.f);
         linalg::chol_solve(&ws.chol, n, &mut ws.col);
-        g[n..ns].copy_from_slice(&ws.col);
+        for i in 0..n {
+            g[n + i] = e[i] * ws.col[i];
+        }
         Ok(())
     }
 

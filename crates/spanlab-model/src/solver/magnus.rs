@@ -1,13 +1,26 @@
 //! Fourth-order Magnus integrator of the continuously time-varying system.
+//!
+//! Per sub-step [a, a + h]: the balanced state matrix Ã and load g at the two Gauss–Legendre
+//! points a + h (1/2 ∓ √3/6) (from the rank-one form of [`crate::frozen`]); the generator
+//! Ω = h/2 (A₁ + A₂) + (√3/12) h² [A₂, A₁]; the load, interpolated linearly through its Gauss
+//! values, integrated exactly against the step's exponential with φ-functions (Al-Mohy and
+//! Higham 2011, Thm 2.1): y(a + h) = e^Ω y + h φ₁(Ω) u₀ + h² φ₂(Ω) u₁, from one exponential
+//! action. While the mass is on the span the state is e = q − z_s (see
+//! [`System::quasi_static`]), whose load is tiny, so the load's coupling with the variation of
+//! Ã within the step costs nothing measurable. (A sixth-order Magnus step with three Gauss
+//! points was tried: at equal accuracy it is slower here, its exponential being larger.)
 
 use crate::error::ModelError;
+use crate::frozen::{Frozen, RankOne};
 use crate::linalg::{self, ExpScratch};
-use crate::system::{StateWork, System};
+use crate::system::System;
 
 use super::Trajectory;
 
-const GAUSS_OFFSET: f64 = 0.288_675_134_594_812_9; // √3/6
-const COMMUTATOR_COEF: f64 = 0.144_337_567_297_406_4; // √3/12
+/// √3/6: the Gauss points sit at h (1/2 ∓ √3/6).
+const GAUSS_OFFSET: f64 = 0.288_675_134_594_812_9;
+/// √3/12, the commutator's coefficient.
+const COMMUTATOR_COEF: f64 = 0.144_337_567_297_406_4;
 
 /// Picks ⌈ω_max Δt⌉ sub-steps: at most one radian of the fastest mode per sub-step.
 pub(crate) fn auto_substeps(system: &System, dt: f64) -> usize {
@@ -16,22 +29,30 @@ pub(crate) fn auto_substeps(system: &System, dt: f64) -> usize {
 }
 
 struct Work {
+    /// Degrees of freedom n.
+    n: usize,
     /// State dimension 2n.
     ns: usize,
-    /// Augmented dimension 2n + 2 (state, then the two forcing-polynomial slots).
+    /// Augmented dimension 2n + 2 (state, then the two load-polynomial slots).
     dim: usize,
-    a1: Vec<f64>,
-    a2: Vec<f64>,
-    g1: Vec<f64>,
-    g2: Vec<f64>,
-    h_mat: Vec<f64>,
+    rank_one: RankOne,
+    frozen: Frozen,
+    a: [Vec<f64>; 2],
+    g: [Vec<f64>; 2],
+    comm: Vec<f64>,
     prod: Vec<f64>,
+    h_mat: Vec<f64>,
     exp: ExpScratch,
-    state: StateWork,
-    mats: crate::system::Matrices,
     zs: Vec<f64>,
     zsd: Vec<f64>,
     zsdd: Vec<f64>,
+}
+
+/// out = [x, y] = xy − yx (ns×ns), with `prod` as scratch.
+fn commutator(x: &[f64], y: &[f64], out: &mut [f64], prod: &mut [f64], ns: usize) {
+    linalg::matmul(x, y, out, ns);
+    linalg::matmul(y, x, prod, ns);
+    out.iter_mut().zip(prod.iter()).for_each(|(o, p)| *o -= p);
 }
 
 impl Work {
@@ -39,55 +60,64 @@ impl Work {
         let n = system.n_dof();
         let ns = 2 * n;
         let dim = ns + 2;
+        let rank_one = RankOne::new(system);
+        let frozen = rank_one.frozen(system);
+        let sq = || vec![0.0; ns * ns];
         Self {
+            n,
             ns,
             dim,
-            a1: vec![0.0; ns * ns],
-            a2: vec![0.0; ns * ns],
-            g1: vec![0.0; ns],
-            g2: vec![0.0; ns],
+            rank_one,
+            frozen,
+            a: [sq(), sq()],
+            g: [vec![0.0; ns], vec![0.0; ns]],
+            comm: sq(),
+            prod: sq(),
             h_mat: vec![0.0; dim * dim],
-            prod: vec![0.0; ns * ns],
             exp: ExpScratch::new(dim),
-            state: StateWork::new(n),
-            mats: system.matrices(),
             zs: vec![0.0; n],
             zsd: vec![0.0; n],
             zsdd: vec![0.0; n],
         }
     }
 
-    /// Evaluates the balanced state matrix and forcing at time `t` into (a, g).
-    fn eval(
-        &mut self,
-        system: &System,
-        x: Option<f64>,
-        t: f64,
-        second: bool,
-    ) -> Result<(), ModelError> {
-        system.assemble(x, &mut self.mats);
-        if x.is_some() && system.load.mass_kg > 0.0 {
-            // Integrate e = q − z_s instead of q: replace F by the residual
-            // r = F − K z_s − C ż_s − M z̈_s, which is tiny for a slow load.
-            system.quasi_static(&self.mats, &mut self.zs, &mut self.zsd, &mut self.zsdd);
-            let n = self.mats.n;
-            for i in 0..n {
-                let mut r = self.mats.f[i];
-                for j in 0..n {
-                    let k = i * n + j;
-                    r -= self.mats.k[k] * self.zs[j]
-                        + self.mats.c[k] * self.zsd[j]
-                        + self.mats.m[k] * self.zsdd[j];
-                }
-                self.mats.f[i] = r;
-            }
+    /// The balanced state matrix Ã and load g at the mass position `x` into slot `k`:
+    /// Ã = [[0, S], [−M⁻¹K S⁻¹, −M⁻¹C]], g = [0; M⁻¹r], with r = F − K z_s − C ż_s − M z̈_s
+    /// on the span (the load on e = q − z_s, tiny for a slow mass) and r = F = 0 off it.
+    fn eval(&mut self, system: &System, x: Option<f64>, k: usize) {
+        let (n, ns) = (self.n, self.ns);
+        self.rank_one.eval(system, x, &mut self.frozen);
+        let fr = &self.frozen;
+        let (a, g) = (&mut self.a[k], &mut self.g[k]);
+        let on = x.is_some() && system.load.mass_kg > 0.0;
+        if on {
+            system.quasi_static(
+                [&fr.phi, &fr.dphi, &fr.ddphi],
+                &mut self.zs,
+                &mut self.zsd,
+                &mut self.zsdd,
+            );
         }
-        let (a, g) = if second {
-            (&mut self.a2, &mut self.g2)
-        } else {
-            (&mut self.a1, &mut self.g1)
-        };
-        system.state_matrix(&self.mats, a, g, &mut self.state, t)
+        let (d, e) = (&system.bal_d, &system.bal_v);
+        for i in 0..n {
+            a[i * ns + n + i] = d[i] / e[i];
+            let (prow, qrow) = (&fr.p[i * n..(i + 1) * n], &fr.q[i * n..(i + 1) * n]);
+            let arow = &mut a[(n + i) * ns..(n + i + 1) * ns];
+            for j in 0..n {
+                arow[j] = -prow[j] * e[i] / d[j];
+                arow[n + j] = -qrow[j] * e[i] / e[j];
+            }
+            // M⁻¹r = M⁻¹F − (M⁻¹K) z_s − (M⁻¹C) ż_s − z̈_s.
+            g[n + i] = if on {
+                let mut r = fr.f[i] - self.zsdd[i];
+                for j in 0..n {
+                    r -= prow[j] * self.zs[j] + qrow[j] * self.zsd[j];
+                }
+                e[i] * r
+            } else {
+                0.0
+            };
+        }
     }
 
     /// Adds `sign` × (z_s, ż_s) with the mass at x = v t (clamped to the span, so that
@@ -97,69 +127,57 @@ impl Work {
             return;
         }
         let x = (system.load.speed_m_per_s * t).min(system.length_m);
-        let m = &mut self.mats;
+        let fr = &mut self.frozen;
         system
             .modes
-            .shapes_at(x, &mut m.phi, &mut m.dphi, &mut m.ddphi);
-        system.quasi_static(&self.mats, &mut self.zs, &mut self.zsd, &mut self.zsdd);
-        let n = self.mats.n;
+            .shapes_at(x, &mut fr.phi, &mut fr.dphi, &mut fr.ddphi);
+        system.quasi_static(
+            [&fr.phi, &fr.dphi, &fr.ddphi],
+            &mut self.zs,
+            &mut self.zsd,
+            &mut self.zsdd,
+        );
+        let n = self.n;
         for i in 0..n {
-            y[i] += sign * system.scale[i] * self.zs[i];
-            y[n + i] += sign * self.zsd[i];
+            y[i] += sign * system.bal_d[i] * self.zs[i];
+            y[n + i] += sign * system.bal_v[i] * self.zsd[i];
         }
     }
 
-    /// y ← y(b) over [a, b] (the mass on or off throughout): the homogeneous part by the
-    /// fourth-order Magnus generator Ω = h/2 (A₁ + A₂) + (√3/12) h² [A₂, A₁] from the two
-    /// Gauss points; the forcing g(τ) = [0; M⁻¹F], interpolated linearly through its Gauss
-    /// values, integrated exactly against exp((b−τ) Ω/h) by the φ-function augmentation
-    /// y(b) = e^Ω y(a) + h φ₁(Ω) u₀ + h² φ₂(Ω) u₁ (Al-Mohy and Higham 2011, Thm 2.1).
-    fn step(
-        &mut self,
-        system: &System,
-        a: f64,
-        b: f64,
-        on_span: bool,
-        y: &mut [f64],
-    ) -> Result<(), ModelError> {
+    /// y ← y(b) over [a, b], the mass on the span throughout or off it throughout.
+    fn step(&mut self, system: &System, a: f64, b: f64, on_span: bool, y: &mut [f64]) {
         let h = b - a;
         let (ns, dim) = (self.ns, self.dim);
-        let s1 = (0.5 - GAUSS_OFFSET) * h;
-        let s2 = (0.5 + GAUSS_OFFSET) * h;
         let v = system.load.speed_m_per_s;
-        let x = |t: f64| on_span.then_some((v * t).min(system.length_m));
-        self.eval(system, x(a + s1), a + s1, false)?;
-        self.eval(system, x(a + s2), a + s2, true)?;
-        // Rows ns.. of h_mat are constant ([0 … 0 h] and zeros): set once in `new`, along
-        // with the zeros; every step rewrites the first ns rows in full.
+        let (s1, s2) = ((0.5 - GAUSS_OFFSET) * h, (0.5 + GAUSS_OFFSET) * h);
+        for (k, s) in [s1, s2].iter().enumerate() {
+            let x = on_span.then_some((v * (a + s)).min(system.length_m));
+            self.eval(system, x, k);
+        }
+        let [a1, a2] = &self.a;
         let hm = &mut self.h_mat;
         if on_span {
-            linalg::matmul(&self.a2[..ns * ns], &self.a1[..ns * ns], &mut self.prod, ns);
+            commutator(a2, a1, &mut self.comm, &mut self.prod, ns);
             let c = COMMUTATOR_COEF * h * h;
             for i in 0..ns {
                 for j in 0..ns {
                     let k = i * ns + j;
-                    hm[i * dim + j] = 0.5 * h * (self.a1[k] + self.a2[k]) + c * self.prod[k];
-                }
-            }
-            linalg::matmul(&self.a1[..ns * ns], &self.a2[..ns * ns], &mut self.prod, ns);
-            for i in 0..ns {
-                for j in 0..ns {
-                    hm[i * dim + j] -= c * self.prod[i * ns + j];
+                    hm[i * dim + j] = 0.5 * h * (a1[k] + a2[k]) + c * self.comm[k];
                 }
             }
         } else {
             for i in 0..ns {
                 for j in 0..ns {
-                    hm[i * dim + j] = h * self.a1[i * ns + j];
+                    hm[i * dim + j] = h * a1[i * ns + j];
                 }
             }
         }
-        // g(a + s) ≈ u0 + u1 s through the Gauss values.
+        // The load through its Gauss values: g(a + s) ≈ u₀ + u₁ s.
+        let [g1, g2] = &self.g;
         let inv = 1.0 / (s2 - s1);
         for i in 0..ns {
-            let u1 = (self.g2[i] - self.g1[i]) * inv;
-            let u0 = self.g1[i] - u1 * s1;
+            let u1 = (g2[i] - g1[i]) * inv;
+            let u0 = g1[i] - u1 * s1;
             hm[i * dim + ns] = h * u1;
             hm[i * dim + ns + 1] = h * u0;
         }
@@ -167,7 +185,26 @@ impl Work {
         y[ns] = 0.0;
         y[ns + 1] = 1.0;
         linalg::expm_action(hm, dim, y, &mut self.exp);
-        Ok(())
+    }
+
+    /// q̈ = M⁻¹F − M⁻¹K q − M⁻¹C q̇ at the mass position `x`.
+    fn acceleration(
+        &mut self,
+        system: &System,
+        x: Option<f64>,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &mut [f64],
+    ) {
+        self.rank_one.eval(system, x, &mut self.frozen);
+        let (n, fr) = (self.n, &self.frozen);
+        for i in 0..n {
+            let mut s = fr.f[i];
+            for j in 0..n {
+                s -= fr.p[i * n + j] * q[j] + fr.q[i * n + j] * qd[j];
+            }
+            qdd[i] = s;
+        }
     }
 }
 
@@ -190,18 +227,18 @@ pub(crate) fn run(
     let mut w = Work::new(system);
     let (ns, dim) = (w.ns, w.dim);
 
-    // Balanced state y = [s ⊙ q; q̇], then the two forcing slots.
+    // Balanced state y = [s ⊙ q; q̇], then the three load slots.
     let mut y = vec![0.0; dim];
     system.balance(&traj.q[..n], &traj.qd[..n], &mut y);
-    // While the mass is on the span the state holds e = q − z_s (see `Work::eval`).
+    // While the mass is on the span the state holds e = q − z_s.
     if load_on {
         w.shift(system, 0.0, -1.0, &mut y);
     }
 
     // Once the span is free the system is constant and unforced: one propagator, once.
     let free_prop = {
-        w.eval(system, None, t_b, false)?;
-        let om: Vec<f64> = w.a1[..ns * ns].iter().map(|v| h * v).collect();
+        w.eval(system, None, 0);
+        let om: Vec<f64> = w.a[0].iter().map(|v| h * v).collect();
         linalg::expm(&om, ns)
     };
     let mut tmp = vec![0.0; ns];
@@ -216,12 +253,12 @@ pub(crate) fn run(
                 linalg::matvec(&free_prop, &y[..ns], &mut tmp, ns);
                 y[..ns].copy_from_slice(&tmp);
             } else if b <= t_b {
-                w.step(system, a, b, true, &mut y)?;
+                w.step(system, a, b, true, &mut y);
             } else {
                 // The mass leaves inside this sub-step: split it at t_b, where e turns to q.
-                w.step(system, a, t_b, true, &mut y)?;
+                w.step(system, a, t_b, true, &mut y);
                 w.shift(system, t_b, 1.0, &mut y);
-                w.step(system, t_b, b, false, &mut y)?;
+                w.step(system, t_b, b, false, &mut y);
             }
             if load_on && b == t_b {
                 w.shift(system, t_b, 1.0, &mut y);
@@ -231,27 +268,23 @@ pub(crate) fn run(
         let row = (k + 1) * n;
         // On the span the state holds e: the output is q = e + z_s.
         out.copy_from_slice(&y[..ns]);
-        if load_on && t < t_b {
-            w.shift(system, t, 1.0, &mut out);
-        }
-        for i in 0..n {
-            traj.q[row + i] = out[i] / system.scale[i];
-            traj.qd[row + i] = out[n + i];
-        }
         let x = if load_on {
             system.mass_position_m(t)
         } else {
             None
         };
-        system.assemble(x, &mut w.mats);
-        system.acceleration(
-            &w.mats,
+        if load_on && t < t_b {
+            w.shift(system, t, 1.0, &mut out);
+        }
+        let (q, qd) = (&mut traj.q[row..row + n], &mut traj.qd[row..row + n]);
+        system.unbalance(&out, q, qd);
+        w.acceleration(
+            system,
+            x,
             &traj.q[row..row + n],
             &traj.qd[row..row + n],
             &mut qdd,
-            &mut w.state,
-            t,
-        )?;
+        );
         traj.qdd[row..row + n].copy_from_slice(&qdd);
     }
     Ok(())

@@ -61,10 +61,8 @@ pub(crate) fn run(
             y.copy_from_slice(&tmp);
         }
         let row = (k + 1) * n;
-        for i in 0..n {
-            traj.q[row + i] = y[i] / system.scale[i];
-            traj.qd[row + i] = y[n + i];
-        }
+        let (q, qd) = (&mut traj.q[row..row + n], &mut traj.qd[row..row + n]);
+        system.unbalance(&y, q, qd);
         system.acceleration(
             &mats,
             &traj.q[row..row + n],
