@@ -61,10 +61,29 @@ impl Modes {
     }
 
     /// φ_i(x), φ_i'(x), φ_i''(x) for all modes at `x_m`, written into the three slices.
+    #[inline]
     pub fn shapes_at(&self, x_m: f64, phi: &mut [f64], dphi: &mut [f64], ddphi: &mut [f64]) {
-        // sin(iθ), cos(iθ) by the angle-addition recurrence from one sin_cos.
-        let k1 = PI / self.length_m;
-        let (s1, c1) = (k1 * x_m).sin_cos();
+        let (s1, c1) = (self.wavenumber_rad_per_m() * x_m).sin_cos();
+        self.shapes_from(s1, c1, phi, dphi, ddphi);
+    }
+
+    /// π/L in rad/m: mode i has wavenumber i π/L.
+    pub fn wavenumber_rad_per_m(&self) -> f64 {
+        PI / self.length_m
+    }
+
+    /// As [`Modes::shapes_at`], from (sin θ, cos θ) of θ = π x / L.
+    #[inline]
+    pub fn shapes_from(
+        &self,
+        s1: f64,
+        c1: f64,
+        phi: &mut [f64],
+        dphi: &mut [f64],
+        ddphi: &mut [f64],
+    ) {
+        // sin(iθ), cos(iθ) by the angle-addition recurrence.
+        let k1 = self.wavenumber_rad_per_m();
         let (mut s, mut c) = (s1, c1);
         for i in 0..self.len() {
             let kappa = (i + 1) as f64 * k1;

@@ -36,8 +36,7 @@ pub(crate) struct RankOne {
 }
 
 impl RankOne {
-    pub(crate) fn new(system: &System) -> Self {
-        let n = system.n_dof();
+    pub(crate) fn new(system: &System, n: usize) -> Self {
         let inv = &system.free_m_inv;
         let k0: Vec<f64> = (0..n).map(|i| system.free.k[i * n + i]).collect();
         let c0: Vec<f64> = (0..n).map(|i| system.free.c[i * n + i]).collect();
@@ -72,6 +71,7 @@ impl RankOne {
     }
 
     /// Fills `out` for the mass at `x` (None: off the span).
+    #[inline(always)]
     pub(crate) fn eval(&self, system: &System, x: Option<f64>, out: &mut Frozen) {
         let n = self.n;
         out.p.copy_from_slice(&self.a0k);
@@ -150,7 +150,7 @@ mod tests {
             s.moving_mass.model = model;
             s.roughness.rms_m = 1e-5;
             let sys = System::new(&s).expect("system");
-            let r1 = RankOne::new(&sys);
+            let r1 = RankOne::new(&sys, sys.n_dof());
             let mut fr = r1.frozen(&sys);
             let n = sys.n_dof();
             for x in [None, Some(0.0), Some(1.3), Some(2.915), Some(5.83)] {

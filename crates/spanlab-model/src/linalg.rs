@@ -103,30 +103,39 @@ pub(crate) fn norm_inf(a: &[f64], n: usize) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// Scratch for [`expm_action`].
+/// Scratch and tolerance for [`expm_action`].
 #[derive(Debug, Clone)]
 pub(crate) struct ExpScratch {
     term: Vec<f64>,
     next: Vec<f64>,
+    tol: f64,
 }
 
 impl ExpScratch {
+    /// Full double precision: the series runs until its terms fall below 1e-16 of the sum.
     pub(crate) fn new(n: usize) -> Self {
+        Self::with_tolerance(n, 1e-16)
+    }
+
+    /// The series stops once a term falls below `tol` of the partial sum.
+    pub(crate) fn with_tolerance(n: usize, tol: f64) -> Self {
         Self {
             term: vec![0.0; n],
             next: vec![0.0; n],
+            tol,
         }
     }
 }
 
 /// v ← exp(Ω) v by a truncated Taylor series, split into p = ⌈‖Ω‖∞/2⌉ equal sub-steps so that
-/// no term grows large (no cancellation), each series run until its terms fall below
-/// 1e-16 of the partial sum. `omega` is n×n. Sizes up to 16 run on fixed-size kernels.
+/// no term grows large (no cancellation), each series run until its terms fall below the
+/// scratch's tolerance of the partial sum. `omega` is n×n. Sizes up to 16 run on fixed-size
+/// kernels.
 pub(crate) fn expm_action(omega: &[f64], n: usize, v: &mut [f64], ws: &mut ExpScratch) {
     macro_rules! fixed {
         ($($d:literal)*) => {
             match n {
-                $($d => expm_action_fixed::<$d>(omega, v),)*
+                $($d => expm_action_fixed::<$d>(omega, v, ws.tol),)*
                 _ => expm_action_dyn(omega, n, v, ws),
             }
         };
@@ -134,45 +143,61 @@ pub(crate) fn expm_action(omega: &[f64], n: usize, v: &mut [f64], ws: &mut ExpSc
     fixed!(2 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
 }
 
-const TAYLOR_TOL: f64 = 1e-16;
 const TAYLOR_MAX_TERMS: usize = 60;
 
 fn sub_steps(omega: &[f64], n: usize) -> usize {
     (norm_inf(omega, n) / 2.0).ceil().max(1.0) as usize
 }
 
+/// Fixed-size kernel: Ω is copied once, transposed and scaled by 1/p, so each term is a sweep
+/// of columns with two independent partial sums (shorter dependency chains, vectorisable
+/// over rows); the stopping test compares the term with the vector's size at the start of
+/// the sub-step (the balanced state's exponential neither grows nor shrinks it much).
 #[inline(always)]
-fn expm_action_fixed<const D: usize>(omega: &[f64], v: &mut [f64]) {
+fn expm_action_fixed<const D: usize>(omega: &[f64], v: &mut [f64], tol: f64) {
     let a: &[f64] = &omega[..D * D];
     let p = sub_steps(a, D);
     let inv_p = 1.0 / p as f64;
+    let mut cols = [[0.0f64; D]; D];
+    for i in 0..D {
+        for j in 0..D {
+            cols[j][i] = a[i * D + j] * inv_p;
+        }
+    }
     let mut acc = [0.0f64; D];
     acc.copy_from_slice(&v[..D]);
     for _ in 0..p {
+        let scale = acc.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         let mut term = acc;
         let mut k = 1usize;
         loop {
-            let mut next = [0.0f64; D];
-            for (i, nx) in next.iter_mut().enumerate() {
-                let row = &a[i * D..i * D + D];
-                let mut s = 0.0;
-                for j in 0..D {
-                    s += row[j] * term[j];
+            let mut even = [0.0f64; D];
+            let mut odd = [0.0f64; D];
+            let mut j = 0;
+            while j + 1 < D {
+                let (t0, t1) = (term[j], term[j + 1]);
+                for i in 0..D {
+                    even[i] += cols[j][i] * t0;
+                    odd[i] += cols[j + 1][i] * t1;
                 }
-                *nx = s;
+                j += 2;
             }
-            let c = inv_p / k as f64;
+            if j < D {
+                let t0 = term[j];
+                for i in 0..D {
+                    even[i] += cols[j][i] * t0;
+                }
+            }
+            let c = 1.0 / k as f64;
             let mut tn = 0.0f64;
-            let mut vn = 0.0f64;
             for i in 0..D {
-                let t = next[i] * c;
+                let t = (even[i] + odd[i]) * c;
                 term[i] = t;
                 acc[i] += t;
                 tn = tn.max(t.abs());
-                vn = vn.max(acc[i].abs());
             }
             k += 1;
-            if tn <= TAYLOR_TOL * vn || k > TAYLOR_MAX_TERMS {
+            if tn <= tol * scale || k > TAYLOR_MAX_TERMS {
                 break;
             }
         }
@@ -199,7 +224,7 @@ fn expm_action_dyn(omega: &[f64], n: usize, v: &mut [f64], ws: &mut ExpScratch) 
                 vn = vn.max(v[i].abs());
             }
             k += 1;
-            if tn <= TAYLOR_TOL * vn || k > TAYLOR_MAX_TERMS {
+            if tn <= ws.tol * vn || k > TAYLOR_MAX_TERMS {
                 break;
             }
         }

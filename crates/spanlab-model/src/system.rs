@@ -272,6 +272,7 @@ impl System {
     /// The quasi-static part z_s = K₀⁻¹ F_g(x) of the response to the mass's weight at x = v t
     /// and its exact time derivatives, for the modal dofs (zero for the TMD dofs), with
     /// K₀ = diag(ω_i²) and F_g = M g φ(x), from the mode shapes φ, φ', φ'' at x.
+    #[inline(always)]
     pub(crate) fn quasi_static(
         &self,
         shapes: [&[f64]; 3],

@@ -18,9 +18,13 @@ use crate::system::System;
 use super::Trajectory;
 
 /// √3/6: the Gauss points sit at h (1/2 ∓ √3/6).
-const GAUSS_OFFSET: f64 = 0.288_675_134_594_812_9;
+pub(super) const GAUSS_OFFSET: f64 = 0.288_675_134_594_812_9;
 /// √3/12, the commutator's coefficient.
-const COMMUTATOR_COEF: f64 = 0.144_337_567_297_406_4;
+pub(super) const COMMUTATOR_COEF: f64 = 0.144_337_567_297_406_4;
+
+/// Relative truncation of each step's exponential series: far below the method's own error
+/// (about 1e-7 of the peak at the automatic sub-steps) yet three terms shorter than 1e-16.
+pub(super) const MAGNUS_TAYLOR_TOL: f64 = 1e-13;
 
 /// Picks ⌈ω_max Δt⌉ sub-steps: at most one radian of the fastest mode per sub-step.
 pub(crate) fn auto_substeps(system: &System, dt: f64) -> usize {
@@ -46,9 +50,11 @@ struct Work {
     zs: Vec<f64>,
     zsd: Vec<f64>,
     zsdd: Vec<f64>,
+    out: Vec<f64>,
 }
 
 /// out = [x, y] = xy − yx (ns×ns), with `prod` as scratch.
+#[inline(always)]
 fn commutator(x: &[f64], y: &[f64], out: &mut [f64], prod: &mut [f64], ns: usize) {
     linalg::matmul(x, y, out, ns);
     linalg::matmul(y, x, prod, ns);
@@ -56,11 +62,11 @@ fn commutator(x: &[f64], y: &[f64], out: &mut [f64], prod: &mut [f64], ns: usize
 }
 
 impl Work {
-    fn new(system: &System) -> Self {
-        let n = system.n_dof();
+    #[inline(always)]
+    fn new(system: &System, n: usize) -> Self {
         let ns = 2 * n;
         let dim = ns + 2;
-        let rank_one = RankOne::new(system);
+        let rank_one = RankOne::new(system, n);
         let frozen = rank_one.frozen(system);
         let sq = || vec![0.0; ns * ns];
         Self {
@@ -74,16 +80,18 @@ impl Work {
             comm: sq(),
             prod: sq(),
             h_mat: vec![0.0; dim * dim],
-            exp: ExpScratch::new(dim),
+            exp: ExpScratch::with_tolerance(dim, MAGNUS_TAYLOR_TOL),
             zs: vec![0.0; n],
             zsd: vec![0.0; n],
             zsdd: vec![0.0; n],
+            out: vec![0.0; ns],
         }
     }
 
     /// The balanced state matrix Ã and load g at the mass position `x` into slot `k`:
     /// Ã = [[0, S], [−M⁻¹K S⁻¹, −M⁻¹C]], g = [0; M⁻¹r], with r = F − K z_s − C ż_s − M z̈_s
     /// on the span (the load on e = q − z_s, tiny for a slow mass) and r = F = 0 off it.
+    #[inline(always)]
     fn eval(&mut self, system: &System, x: Option<f64>, k: usize) {
         let (n, ns) = (self.n, self.ns);
         self.rank_one.eval(system, x, &mut self.frozen);
@@ -122,6 +130,7 @@ impl Work {
 
     /// Adds `sign` × (z_s, ż_s) with the mass at x = v t (clamped to the span, so that
     /// t = L/v lands exactly on x = L) to the balanced state: converts between q and e.
+    #[inline(always)]
     fn shift(&mut self, system: &System, t: f64, sign: f64, y: &mut [f64]) {
         if system.load.mass_kg == 0.0 {
             return;
@@ -145,6 +154,7 @@ impl Work {
     }
 
     /// y ← y(b) over [a, b], the mass on the span throughout or off it throughout.
+    #[inline(always)]
     fn step(&mut self, system: &System, a: f64, b: f64, on_span: bool, y: &mut [f64]) {
         let h = b - a;
         let (ns, dim) = (self.ns, self.dim);
@@ -188,6 +198,7 @@ impl Work {
     }
 
     /// q̈ = M⁻¹F − M⁻¹K q − M⁻¹C q̇ at the mass position `x`.
+    #[inline(always)]
     fn acceleration(
         &mut self,
         system: &System,
@@ -208,12 +219,102 @@ impl Work {
     }
 }
 
+/// What the time loop needs of a Magnus implementation: the general-size [`Work`] and the
+/// fixed-size [`super::magnus_fixed::Fixed`] give the same results.
+pub(super) trait SubStepper {
+    /// y ← y(b) over [a, b], the mass on the span throughout or off it throughout.
+    fn step(&mut self, system: &System, a: f64, b: f64, on_span: bool, y: &mut [f64]);
+    /// q, q̇, q̈ at output time t from the state y (which holds e = q − z_s while t < L/v).
+    fn output(
+        &mut self,
+        system: &System,
+        t: f64,
+        y: &[f64],
+        q: &mut [f64],
+        qd: &mut [f64],
+        qdd: &mut [f64],
+    );
+}
+
+impl SubStepper for Work {
+    fn step(&mut self, system: &System, a: f64, b: f64, on_span: bool, y: &mut [f64]) {
+        Work::step(self, system, a, b, on_span, y);
+    }
+
+    fn output(
+        &mut self,
+        system: &System,
+        t: f64,
+        y: &[f64],
+        q: &mut [f64],
+        qd: &mut [f64],
+        qdd: &mut [f64],
+    ) {
+        let load_on = system.load.mass_kg > 0.0;
+        let mut out = std::mem::take(&mut self.out);
+        out.copy_from_slice(&y[..self.ns]);
+        if load_on && t < system.crossing_time_s() {
+            self.shift(system, t, 1.0, &mut out);
+        }
+        system.unbalance(&out, q, qd);
+        self.out = out;
+        let x = if load_on {
+            system.mass_position_m(t)
+        } else {
+            None
+        };
+        self.acceleration(system, x, q, qd, qdd);
+    }
+}
+
 pub(crate) fn run(
     system: &System,
     dt: f64,
     steps: usize,
     substeps: usize,
     traj: &mut Trajectory,
+) -> Result<(), ModelError> {
+    // Small systems step on fixed-size arrays (the same algorithm, unrolled).
+    macro_rules! sized {
+        ($(($n:literal, $ns:literal, $dim:literal))*) => {
+            match system.n_dof() {
+                $($n => {
+                    let mut fx = super::magnus_fixed::Fixed::<$n, $ns, $dim>::new(system);
+                    run_with(system, dt, steps, substeps, traj, &mut fx)
+                })*
+                n => run_with(system, dt, steps, substeps, traj, &mut Work::new(system, n)),
+            }
+        };
+    }
+    sized!((1, 2, 4)(2, 4, 6)(3, 6, 8)(4, 8, 10)(5, 10, 12)(6, 12, 14))
+}
+
+/// The general-size path even for small systems (the tests compare it with the fixed one).
+#[cfg(test)]
+pub(crate) fn run_general(
+    system: &System,
+    dt: f64,
+    steps: usize,
+    substeps: usize,
+    traj: &mut Trajectory,
+) -> Result<(), ModelError> {
+    run_with(
+        system,
+        dt,
+        steps,
+        substeps,
+        traj,
+        &mut Work::new(system, system.n_dof()),
+    )
+}
+
+fn run_with<S: SubStepper>(
+    system: &System,
+    dt: f64,
+    steps: usize,
+    substeps: usize,
+    traj: &mut Trajectory,
+    stepper: &mut S,
 ) -> Result<(), ModelError> {
     let n = system.n_dof();
     let p = if substeps == 0 {
@@ -224,10 +325,11 @@ pub(crate) fn run(
     let h = dt / p as f64;
     let t_b = system.crossing_time_s();
     let load_on = system.load.mass_kg > 0.0;
-    let mut w = Work::new(system);
+    // The general path also sets up the start (the shift to e) and the free propagator.
+    let mut w = Work::new(system, n);
     let (ns, dim) = (w.ns, w.dim);
 
-    // Balanced state y = [s ⊙ q; q̇], then the three load slots.
+    // Balanced state y = [d ⊙ q; e ⊙ q̇], then the two load slots.
     let mut y = vec![0.0; dim];
     system.balance(&traj.q[..n], &traj.qd[..n], &mut y);
     // While the mass is on the span the state holds e = q − z_s.
@@ -242,8 +344,6 @@ pub(crate) fn run(
         linalg::expm(&om, ns)
     };
     let mut tmp = vec![0.0; ns];
-    let mut out = vec![0.0; ns];
-    let mut qdd = vec![0.0; n];
 
     for k in 0..steps {
         for s in 0..p {
@@ -253,12 +353,12 @@ pub(crate) fn run(
                 linalg::matvec(&free_prop, &y[..ns], &mut tmp, ns);
                 y[..ns].copy_from_slice(&tmp);
             } else if b <= t_b {
-                w.step(system, a, b, true, &mut y);
+                stepper.step(system, a, b, true, &mut y);
             } else {
                 // The mass leaves inside this sub-step: split it at t_b, where e turns to q.
-                w.step(system, a, t_b, true, &mut y);
+                stepper.step(system, a, t_b, true, &mut y);
                 w.shift(system, t_b, 1.0, &mut y);
-                w.step(system, t_b, b, false, &mut y);
+                stepper.step(system, t_b, b, false, &mut y);
             }
             if load_on && b == t_b {
                 w.shift(system, t_b, 1.0, &mut y);
@@ -266,26 +366,11 @@ pub(crate) fn run(
         }
         let t = (k + 1) as f64 * dt;
         let row = (k + 1) * n;
-        // On the span the state holds e: the output is q = e + z_s.
-        out.copy_from_slice(&y[..ns]);
-        let x = if load_on {
-            system.mass_position_m(t)
-        } else {
-            None
-        };
-        if load_on && t < t_b {
-            w.shift(system, t, 1.0, &mut out);
-        }
-        let (q, qd) = (&mut traj.q[row..row + n], &mut traj.qd[row..row + n]);
-        system.unbalance(&out, q, qd);
-        w.acceleration(
-            system,
-            x,
-            &traj.q[row..row + n],
-            &traj.qd[row..row + n],
-            &mut qdd,
-        );
-        traj.qdd[row..row + n].copy_from_slice(&qdd);
+        let (q, rest) = traj.q[row..].split_at_mut(n);
+        let _ = rest;
+        let qd = &mut traj.qd[row..row + n];
+        let qdd = &mut traj.qdd[row..row + n];
+        stepper.output(system, t, &y, q, qd, qdd);
     }
     Ok(())
 }

@@ -10,7 +10,9 @@
 //!   forcing is tiny and smooth; that forcing is integrated exactly against the step's
 //!   exponential (φ-functions). Its accuracy is set by [`SolverOptions::substeps`]: at the
 //!   automatic ⌈ω_max Δt⌉ sub-steps (2 for the paper case), halving the step changes the
-//!   accelerations by about 1.5e-7 of their peak.
+//!   accelerations by about 1.5e-7 of their peak. Systems of up to six degrees of freedom
+//!   run on fixed-size arrays (`magnus_fixed`), larger ones on the general path; a test
+//!   holds the two together.
 //! - [`SolverKind::Zoh`]: the paper's frozen-step physics (Algorithm A1: advance t, evaluate
 //!   M, C, K, F with the mass at x = v t, no mass once t ≥ L/v, hold them over the step),
 //!   solved exactly by a matrix exponential.
@@ -18,6 +20,7 @@
 //!   system (eq. 11) inverted at t = Δt by Talbot's method, in f64 complex arithmetic.
 
 mod magnus;
+mod magnus_fixed;
 mod talbot;
 mod zoh;
 
@@ -175,4 +178,51 @@ fn initial_acceleration(system: &System, traj: &mut Trajectory) -> Result<(), Mo
     system.acceleration(&mats, q, rest, &mut qdd, &mut ws, 0.0)?;
     traj.qdd[..n].copy_from_slice(&qdd);
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::LoadModel;
+
+    /// The fixed-size Magnus path and the general-size one compute the same trajectory.
+    #[test]
+    fn fixed_size_magnus_matches_the_general_path() {
+        for (model, rough) in [
+            (LoadModel::Mass, 0.0),
+            (LoadModel::Mass, 2e-6),
+            (LoadModel::Force, 0.0),
+        ] {
+            let mut s = Scenario::default();
+            s.moving_mass.model = model;
+            s.roughness.rms_m = rough;
+            s.moving_mass.speed_m_per_s = 2.0;
+            let system = System::new(&s).expect("system");
+            let n = system.n_dof();
+            let dt = s.time.dt_s;
+            let steps = step_count(s.duration_s(), dt);
+            let run = |general: bool| {
+                let mut traj = Trajectory::new(steps + 1, n, dt);
+                initial_acceleration(&system, &mut traj).expect("init");
+                if general {
+                    magnus::run_general(&system, dt, steps, 0, &mut traj).expect("general");
+                } else {
+                    magnus::run(&system, dt, steps, 0, &mut traj).expect("fixed");
+                }
+                traj
+            };
+            let (a, b) = (run(false), run(true));
+            for (x, y) in [(&a.q, &b.q), (&a.qd, &b.qd), (&a.qdd, &b.qdd)] {
+                let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                let diff = x
+                    .iter()
+                    .zip(y.iter())
+                    .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
+                assert!(
+                    diff <= 1e-11 * scale,
+                    "{model:?} {rough}: {diff} of {scale}"
+                );
+            }
+        }
+    }
 }
