@@ -47,6 +47,8 @@ pub struct TmdResponse {
     pub relative_acceleration_m_per_s2: Vec<f64>,
     /// Total displacement u = u_r + w(x_j) in metres.
     pub total_displacement_m: Vec<f64>,
+    /// Total velocity u̇ = u̇_r + ẇ(x_j) in m/s.
+    pub total_velocity_m_per_s: Vec<f64>,
     /// Total acceleration ü = ü_r + ẅ(x_j) in m/s² (what a sensor on the TMD reads).
     pub total_acceleration_m_per_s2: Vec<f64>,
     /// Contact force F_TMD = c u̇_r + k u_r in newtons (eq. 13).
@@ -151,9 +153,10 @@ impl Response {
                     .map(|(u, ud)| t.damping_n_s_per_m * ud + t.stiffness_n_per_m * u)
                     .collect();
                 let power: Vec<f64> = force.iter().zip(&wd).map(|(f, v)| f * v).collect();
+                let total_v: Vec<f64> = urd.iter().zip(&wd).map(|(a, b)| a + b).collect();
                 let stored = (0..n_t)
                     .map(|k| {
-                        let v = urd[k] + wd[k];
+                        let v = total_v[k];
                         0.5 * t.mass_kg * v * v + 0.5 * t.stiffness_n_per_m * ur[k] * ur[k]
                     })
                     .collect();
@@ -162,6 +165,7 @@ impl Response {
                     name: t.name.clone(),
                     position_m: t.position_m,
                     total_displacement_m: ur.iter().zip(&w).map(|(a, b)| a + b).collect(),
+                    total_velocity_m_per_s: total_v,
                     total_acceleration_m_per_s2: urdd
                         .iter()
                         .zip(&wdd)

@@ -3,9 +3,9 @@
 
 use std::sync::Arc;
 
-use num_complex::Complex64;
 use realfft::{RealFftPlanner, RealToComplex};
 use rustfft::FftPlanner;
+use rustfft::num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{SignalError, check_finite};

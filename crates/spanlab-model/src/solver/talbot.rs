@@ -12,7 +12,9 @@
 //!
 //! the same functions of s, each obtained with the one factorisation of Z(s) per node.
 
-use num_complex::Complex64;
+use nalgebra::Complex;
+
+type Complex64 = Complex<f64>;
 
 use crate::error::ModelError;
 use crate::system::System;
