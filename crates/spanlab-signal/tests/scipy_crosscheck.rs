@@ -12,21 +12,19 @@ use spanlab_signal::{
     Average, Detrend, Length, SpectrogramConfig, Stft, WelchConfig, Window, periodogram, welch,
 };
 
+mod common;
+
+/// The split pair, noise and a slow drift (to exercise the linear detrend).
 fn samples(n: usize, fs: f64) -> Vec<f64> {
-    let mut state = 987654321u64;
-    (0..n)
-        .map(|k| {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            let r = (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
-            let t = k as f64 / fs;
-            0.02 * (2.0 * std::f64::consts::PI * 7.1 * t).sin()
-                + 0.01 * (2.0 * std::f64::consts::PI * 14.4 * t).sin()
-                + 0.003 * r
-                + 0.001 * t
-        })
-        .collect()
+    common::record(
+        n,
+        fs,
+        987654321,
+        0.0,
+        &[(0.02, 7.1, 0.0), (0.01, 14.4, 0.0)],
+        0.001,
+        0.003,
+    )
 }
 
 fn scipy_name(w: Window) -> serde_json::Value {

@@ -10,21 +10,19 @@ use spanlab_signal::{
     track_ridges, welch,
 };
 
-/// A reproducible test signal: two sines plus a deterministic pseudo-random part.
+mod common;
+
+/// Two sines (the split pair) on an offset, with a little noise.
 fn signal(n: usize, fs: f64) -> Vec<f64> {
-    let mut state = 12345u64;
-    (0..n)
-        .map(|k| {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            let r = (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
-            let t = k as f64 / fs;
-            0.3 + 0.01 * (2.0 * PI * 7.1 * t).sin()
-                + 0.004 * (2.0 * PI * 14.4 * t + 0.3).cos()
-                + 0.002 * r
-        })
-        .collect()
+    common::record(
+        n,
+        fs,
+        12345,
+        0.3,
+        &[(0.01, 7.1, 0.0), (0.004, 14.4, 0.3 + PI / 2.0)],
+        0.0,
+        0.002,
+    )
 }
 
 fn rel_max(a: &[f64], b: &[f64]) -> f64 {

@@ -366,8 +366,7 @@ fn run_with<S: SubStepper>(
         }
         let t = (k + 1) as f64 * dt;
         let row = (k + 1) * n;
-        let (q, rest) = traj.q[row..].split_at_mut(n);
-        let _ = rest;
+        let q = &mut traj.q[row..row + n];
         let qd = &mut traj.qd[row..row + n];
         let qdd = &mut traj.qdd[row..row + n];
         stepper.output(system, t, &y, q, qd, qdd);
