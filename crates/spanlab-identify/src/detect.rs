@@ -155,6 +155,40 @@ pub struct RecordResult {
     pub channels: Vec<ChannelResult>,
 }
 
+impl Split {
+    /// No evidence: score 0, every frequency unknown.
+    fn none() -> Self {
+        Self {
+            tmd_present: false,
+            score: 0.0,
+            psd_score: 0.0,
+            tail_score: 0.0,
+            f_tail_hz: None,
+            trace_score: None,
+            f_low_hz: None,
+            f_high_hz: None,
+            trough_depth_db: None,
+            upper_level_db: None,
+            upper_snr_db: None,
+            f_tmd_est_hz: None,
+            mass_ratio_est: None,
+            inversion_source: None,
+        }
+    }
+}
+
+/// The median of `values` over the bins of `freqs_hz` within [lo, hi] Hz: the noise floor.
+fn median_in_band(freqs_hz: &[f64], values: &[f64], lo: f64, hi: f64) -> Option<f64> {
+    let mut band: Vec<f64> = freqs_hz
+        .iter()
+        .zip(values)
+        .filter(|(f, _)| **f >= lo && **f <= hi)
+        .map(|(_, v)| *v)
+        .collect();
+    band.sort_by(f64::total_cmp);
+    band.get(band.len() / 2).copied()
+}
+
 /// (f_t, μ_m) from a split pair and the bare frequency, by the two-DOF invariants.
 pub fn invert_split(f_low_hz: f64, f_high_hz: f64, f0_hz: f64) -> (f64, f64) {
     let ft = f_low_hz * f_high_hz / f0_hz;
@@ -201,36 +235,21 @@ pub fn identify_channel(
         },
     )
     .map_err(sig)?;
-    let fs = cfg.f0_hz;
+    let f0 = cfg.f0_hz;
     let opts = PeakOptions {
-        f_min_hz: cfg.band_low * fs,
-        f_max_hz: cfg.band_high * fs,
+        f_min_hz: cfg.band_low * f0,
+        f_max_hz: cfg.band_high * f0,
         min_prominence_db: cfg.min_prominence_db,
         max_peaks: 8,
     };
     let peaks = find_peaks(&psd.freqs_hz, &psd.values, &opts);
-    let upper_edge = (1.0 + cfg.upper_margin) * fs;
+    let upper_edge = (1.0 + cfg.upper_margin) * f0;
     let strongest = peaks.first().map(|p| p.value);
     let high = peaks.iter().find(|p| p.freq_hz > upper_edge);
     let low = peaks
         .iter()
-        .find(|p| p.freq_hz <= fs * (1.0 + 0.5 * cfg.upper_margin));
-    let mut split = Split {
-        tmd_present: false,
-        score: 0.0,
-        psd_score: 0.0,
-        tail_score: 0.0,
-        f_tail_hz: None,
-        trace_score: None,
-        f_low_hz: None,
-        f_high_hz: None,
-        trough_depth_db: None,
-        upper_level_db: None,
-        upper_snr_db: None,
-        f_tmd_est_hz: None,
-        mass_ratio_est: None,
-        inversion_source: None,
-    };
+        .find(|p| p.freq_hz <= f0 * (1.0 + 0.5 * cfg.upper_margin));
+    let mut split = Split::none();
     if let (Some(hi), Some(lo), Some(top)) = (high, low, strongest) {
         let trough = psd
             .freqs_hz
@@ -241,27 +260,17 @@ pub fn identify_channel(
             .fold(f64::INFINITY, f64::min);
         let depth = to_db(lo.value.min(hi.value)) - to_db(trough);
         let level = to_db(hi.value) - to_db(top);
-        let mut band: Vec<f64> = psd
-            .freqs_hz
-            .iter()
-            .zip(&psd.values)
-            .filter(|(f, _)| **f >= opts.f_min_hz && **f <= opts.f_max_hz)
-            .map(|(_, v)| *v)
-            .collect();
-        band.sort_by(f64::total_cmp);
-        let floor = band.get(band.len() / 2).copied().unwrap_or(f64::NAN);
+        let floor = median_in_band(&psd.freqs_hz, &psd.values, opts.f_min_hz, opts.f_max_hz)
+            .unwrap_or(f64::NAN);
         let snr = to_db(hi.value) - to_db(floor);
         let score = logistic((depth - cfg.trough_mid_db) / 2.0)
             * logistic((level - cfg.strength_mid_db) / 3.0)
             * logistic((snr - cfg.snr_mid_db) / 2.0);
-        let (ft, mu) = invert_split(lo.freq_hz, hi.freq_hz, fs);
+        let (ft, mu) = invert_split(lo.freq_hz, hi.freq_hz, f0);
         split = Split {
             tmd_present: score >= 0.5,
             score,
             psd_score: score,
-            tail_score: 0.0,
-            f_tail_hz: None,
-            trace_score: None,
             f_low_hz: Some(lo.freq_hz),
             f_high_hz: Some(hi.freq_hz),
             trough_depth_db: Some(depth),
@@ -270,19 +279,20 @@ pub fn identify_channel(
             f_tmd_est_hz: Some(ft),
             mass_ratio_est: Some(mu),
             inversion_source: Some("record"),
+            ..Split::none()
         };
     }
     let (upper_ridge_fraction, tail, contrast) =
         spectrogram_evidence(x, fs_hz, cfg, upper_edge, trace).map_err(sig)?;
     if let Some((f_tail, tail_snr)) = tail {
-        let offset = (f_tail - fs).abs() / fs;
+        let offset = (f_tail - f0).abs() / f0;
         let tail_score =
             logistic((offset - cfg.tail_offset_mid) / 0.015) * logistic((tail_snr - 6.0) / 2.0);
         split.f_tail_hz = Some(f_tail);
         split.tail_score = tail_score;
         split.score = split.psd_score.max(tail_score);
         split.tmd_present = split.score >= 0.5;
-        if split.f_low_hz.is_none() && tail_score >= 0.5 && f_tail < fs {
+        if split.f_low_hz.is_none() && tail_score >= 0.5 && f_tail < f0 {
             split.f_low_hz = Some(f_tail);
         }
     }
@@ -295,7 +305,7 @@ pub fn identify_channel(
     if split.tmd_present
         && let Some((lo, hi)) = tail_pair(x, fs_hz, cfg)
     {
-        let (ft, mu) = invert_split(lo, hi, fs);
+        let (ft, mu) = invert_split(lo, hi, f0);
         split.f_low_hz = Some(lo);
         split.f_high_hz = Some(hi);
         split.f_tmd_est_hz = Some(ft);
@@ -333,23 +343,15 @@ fn tail_pair(x: &[f64], fs_hz: f64, cfg: &IdentifyConfig) -> Option<(f64, f64)> 
             max_peaks: 8,
         },
     );
-    let mut band: Vec<f64> = p
-        .freqs_hz
-        .iter()
-        .zip(&p.values)
-        .filter(|(f, _)| **f >= lo_f && **f <= hi_f)
-        .map(|(_, v)| *v)
-        .collect();
-    band.sort_by(f64::total_cmp);
-    let floor = to_db(*band.get(band.len() / 2)?);
+    let floor = to_db(median_in_band(&p.freqs_hz, &p.values, lo_f, hi_f)?);
     let strong = |v: f64| to_db(v) - floor >= 6.0;
-    let fs = cfg.f0_hz;
+    let f0 = cfg.f0_hz;
     let lo = peaks
         .iter()
-        .find(|q| q.freq_hz < fs * (1.0 + 0.5 * cfg.upper_margin) && strong(q.value))?;
+        .find(|q| q.freq_hz < f0 * (1.0 + 0.5 * cfg.upper_margin) && strong(q.value))?;
     let hi = peaks
         .iter()
-        .find(|q| q.freq_hz > fs * (1.0 + cfg.upper_margin) && strong(q.value))?;
+        .find(|q| q.freq_hz > f0 * (1.0 + cfg.upper_margin) && strong(q.value))?;
     Some((lo.freq_hz, hi.freq_hz))
 }
 
@@ -454,15 +456,7 @@ fn tail_peak(
     )
     .into_iter()
     .next()?;
-    let mut band: Vec<f64> = s
-        .freqs_hz
-        .iter()
-        .zip(&mean)
-        .filter(|(f, _)| **f >= lo && **f <= hi)
-        .map(|(_, v)| *v)
-        .collect();
-    band.sort_by(f64::total_cmp);
-    let floor = band.get(band.len() / 2).copied()?;
+    let floor = median_in_band(&s.freqs_hz, &mean, lo, hi)?;
     Some((peak.freq_hz, to_db(peak.value) - to_db(floor)))
 }
 
