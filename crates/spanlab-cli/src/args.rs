@@ -120,7 +120,8 @@ pub enum UnitChoice {
 /// `spanlab analyze`.
 #[derive(Debug, Args)]
 pub struct AnalyzeArgs {
-    /// CSV files with a header row; a `time_s` column gives the time base.
+    /// Records: CSV (a header row, or --columns) or LabVIEW LVM text; a `time_s` column
+    /// (LVM: `X_Value`) gives the time base.
     #[arg(required = true, value_name = "FILE")]
     pub files: Vec<PathBuf>,
     /// Analyse only these channels (repeatable; default: every column but time_s).
@@ -129,12 +130,19 @@ pub struct AnalyzeArgs {
     /// The bare span's expected fundamental in Hz (default: the model's, for the configured beam).
     #[arg(long, value_name = "F")]
     pub f0_hz: Option<f64>,
-    /// Unit of the acceleration columns.
+    /// Unit of the acceleration columns, for files that do not declare one (LVM files do).
     #[arg(long, value_enum, default_value_t = UnitChoice::MPerS2)]
     pub unit: UnitChoice,
     /// Sampling rate in Hz, for files without a `time_s` column.
     #[arg(long, value_name = "HZ")]
     pub fs: Option<f64>,
+    /// Column names for CSV files without a header row, comma-separated (`time_s` marks
+    /// the time column), e.g. --columns time_s,a0.
+    #[arg(long, value_name = "NAMES")]
+    pub columns: Option<String>,
+    /// Resample unevenly sampled records onto a uniform grid instead of refusing them.
+    #[arg(long)]
+    pub resample: bool,
     /// Seconds of free vibration at the end of each record for the tail test (0: none).
     #[arg(long, value_name = "S", default_value_t = 2.5)]
     pub tail_s: f64,

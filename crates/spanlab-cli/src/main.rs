@@ -5,7 +5,6 @@ mod args;
 mod commands;
 mod config;
 mod output;
-mod records;
 
 use clap::Parser;
 

@@ -270,7 +270,7 @@ fn analyze_errors_name_the_file_the_line_and_the_fix() {
         (
             "noheader.csv",
             "0,1\n0.0078125,2\n".to_string(),
-            "header row",
+            "--columns",
         ),
     ];
     for (name, body, needle) in cases {
@@ -281,5 +281,63 @@ fn analyze_errors_name_the_file_the_line_and_the_fix() {
         let err = String::from_utf8_lossy(&r.stderr);
         assert!(err.contains(name) || needle == "--fs", "{name}: {err}");
         assert!(err.contains(needle), "{name}: {err}");
+    }
+}
+
+#[test]
+fn analyze_reads_lvm_and_headerless_csv() {
+    // A free decay at 12 Hz, ξ = 1 %, sampled at 1 kHz for 6 s.
+    let decay: Vec<(f64, f64)> = (0..6000)
+        .map(|k| {
+            let t = k as f64 / 1000.0;
+            let w = 2.0 * std::f64::consts::PI * 12.0;
+            (t, 0.1 * (-0.01 * w * t).exp() * (w * t).sin())
+        })
+        .collect();
+    let lvm = scratch("decay.lvm");
+    let mut body = String::from(
+        "LabVIEW Measurement,\nSeparator,Comma\n***End_of_Header***,\n,\nChannels,1,\nY_Unit_Label,g,\n***End_of_Header***,,\nX_Value,Acceleration_0,Comment\n",
+    );
+    for (t, a) in &decay {
+        body.push_str(&format!("{t:.6},{a}\n"));
+    }
+    std::fs::write(&lvm, body).expect("write");
+    let csv = scratch("decay-noheader.csv");
+    std::fs::write(
+        &csv,
+        decay
+            .iter()
+            .map(|(t, a)| format!("{t},{a}\n"))
+            .collect::<String>(),
+    )
+    .expect("write");
+    for args in [
+        vec![
+            "analyze",
+            lvm.to_str().expect("utf8"),
+            "--tail-s",
+            "0",
+            "--json",
+        ],
+        vec![
+            "analyze",
+            csv.to_str().expect("utf8"),
+            "--columns",
+            "time_s,a0",
+            "--unit",
+            "g",
+            "--tail-s",
+            "0",
+            "--json",
+        ],
+    ] {
+        let v = json(&args);
+        let c = &v["records"][0]["channels"][0];
+        let f1 = c["fundamental_hz"].as_f64().expect("fundamental");
+        let xi = c["free_decay"]["damping_ratio"].as_f64().expect("damping");
+        assert!(
+            (f1 - 12.0).abs() < 0.1 && (xi - 0.01).abs() < 0.001,
+            "{args:?}: {f1} {xi}"
+        );
     }
 }

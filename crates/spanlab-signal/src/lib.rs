@@ -11,6 +11,7 @@
 
 pub mod energy;
 pub mod error;
+pub mod modal;
 pub mod peaks;
 pub mod ridges;
 pub mod sensor;
@@ -19,6 +20,7 @@ pub mod stft;
 pub mod window;
 
 pub use error::SignalError;
+pub use modal::{Decay, free_decay_damping, fundamental_hz};
 pub use peaks::{Peak, PeakOptions, find_peaks};
 pub use ridges::{Ridge, RidgeOptions, track_ridges};
 pub use sensor::SensorModel;

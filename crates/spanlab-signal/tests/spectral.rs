@@ -285,3 +285,41 @@ fn bad_input_is_an_error_not_a_panic() {
     };
     assert!(Stft::new(&cfg, 128.0).is_err());
 }
+
+#[test]
+fn free_decay_gives_back_the_damping_of_a_decaying_mode() {
+    use spanlab_signal::{free_decay_damping, fundamental_hz};
+    let fs = 1000.0;
+    for (f, xi) in [(12.05, 0.01), (5.0, 0.02), (40.0, 0.005)] {
+        let w = 2.0 * PI * f;
+        let wd = w * (1.0f64 - xi * xi).sqrt();
+        // Rest, an impact at 1 s, then the decay of two modes with a little noise.
+        let x: Vec<f64> = (0..(fs as usize * 12))
+            .enumerate()
+            .map(|(k, _)| {
+                let t = k as f64 / fs - 1.0;
+                let noise = 1e-4 * (((k * 7919) % 1000) as f64 / 1000.0 - 0.5);
+                if t < 0.0 {
+                    noise
+                } else {
+                    (-xi * w * t).exp() * (wd * t).sin()
+                        + 0.3 * (-0.01 * 6.0 * w * t).exp() * (6.0 * wd * t).sin()
+                        + noise
+                }
+            })
+            .collect();
+        let d = free_decay_damping(&x, fs, f, 0.15)
+            .expect("decay")
+            .expect("fit");
+        assert!(
+            (d.damping_ratio / xi - 1.0).abs() < 0.05,
+            "{f} Hz: {} vs {xi} ({d:?})",
+            d.damping_ratio
+        );
+        assert!(d.r_squared > 0.99, "{f} Hz: r² {}", d.r_squared);
+        let f0 = fundamental_hz(&x, fs, 1.0, 400.0, 10.0)
+            .expect("psd")
+            .expect("peak");
+        assert!((f0 - f).abs() < 0.1, "fundamental {f0} vs {f}");
+    }
+}

@@ -1,13 +1,56 @@
 //! `spanlab analyze`: TMD identification on acceleration records.
 
 use anyhow::{Context as _, Result, anyhow, bail};
-use serde_json::json;
+use serde_json::{Value, json};
+use spanlab_data::{ReadOptions, Unit, read_record};
 use spanlab_identify::{IdentifyConfig, identify_record};
-use spanlab_signal::sensor::G_M_PER_S2;
+use spanlab_signal::{
+    PeakOptions, RidgeOptions, SpectrogramConfig, Stft, free_decay_damping, fundamental_hz,
+    track_ridges,
+};
 
 use super::{Context, print_json};
 use crate::args::{AnalyzeArgs, UnitChoice};
-use crate::records::read_csv;
+
+/// Modal summary of one channel: its fundamental, the damping of its free decay, and the
+/// three longest spectrogram ridges (the paper's window) between 1 Hz and min(100 Hz, 0.4 fs).
+fn modal_summary(x: &[f64], fs: f64) -> Result<Value> {
+    let f_max = (0.4 * fs).min(100.0);
+    let f1 = fundamental_hz(x, fs, 1.0, f_max, 10.0)?;
+    let decay = match f1 {
+        Some(f) => free_decay_damping(x, fs, f, 0.1)?,
+        None => None,
+    };
+    let mut stft = Stft::new(&SpectrogramConfig::default(), fs)?;
+    let s = stft.spectrogram(x)?;
+    let ridges = track_ridges(
+        &s,
+        &RidgeOptions {
+            peaks: PeakOptions {
+                f_min_hz: 1.0,
+                f_max_hz: f_max,
+                min_prominence_db: 10.0,
+                max_peaks: 3,
+            },
+            max_jump_hz: 1.5,
+            min_frames: 16,
+            ..RidgeOptions::default()
+        },
+    );
+    let ridges: Vec<Value> = ridges
+        .iter()
+        .take(3)
+        .map(|r| {
+            let (lo, hi) = r
+                .freqs_hz
+                .iter()
+                .fold((f64::INFINITY, 0.0f64), |m, f| (m.0.min(*f), m.1.max(*f)));
+            json!({"start_s": r.start_s(), "end_s": r.end_s(), "f_min_hz": lo, "f_max_hz": hi,
+                   "mean_hz": r.mean_freq_hz(), "frames": r.times_s.len()})
+        })
+        .collect();
+    Ok(json!({"fundamental_hz": f1, "free_decay": decay, "ridges": ridges}))
+}
 
 /// Runs the command.
 pub fn run(ctx: &Context, a: &AnalyzeArgs) -> Result<()> {
@@ -39,14 +82,35 @@ pub fn run(ctx: &Context, a: &AnalyzeArgs) -> Result<()> {
     } else {
         None
     };
-    let scale = match a.unit {
-        UnitChoice::MPerS2 => 1.0,
-        UnitChoice::G => G_M_PER_S2,
+    let opts = ReadOptions {
+        fs_hz: a.fs,
+        columns: a
+            .columns
+            .as_ref()
+            .map(|c| c.split(',').map(|s| s.trim().to_string()).collect()),
+        unit: Some(match a.unit {
+            UnitChoice::MPerS2 => Unit::MPerS2,
+            UnitChoice::G => Unit::G,
+        }),
+        resample: a.resample,
     };
     let mut records = Vec::new();
     for file in &a.files {
-        let rec = read_csv(file, a.fs)?;
-        let mut chans: Vec<(String, Vec<f64>)> = rec.channels;
+        let rec = read_record(file, &opts)?;
+        if let spanlab_data::TimeBase::Column { jitter, resampled } = rec.time_base {
+            ctx.log.debug(format!(
+                "{}: {:.4} Hz from the time column, step jitter {:.2} %{}",
+                file.display(),
+                rec.fs_hz,
+                100.0 * jitter,
+                if resampled { ", resampled" } else { "" }
+            ));
+        }
+        let mut chans: Vec<(String, Vec<f64>)> = rec
+            .channels
+            .into_iter()
+            .map(|c| (c.name, c.samples))
+            .collect();
         if !a.channels.is_empty() {
             for want in &a.channels {
                 if !chans.iter().any(|(n, _)| n == want) {
@@ -62,9 +126,6 @@ pub fn run(ctx: &Context, a: &AnalyzeArgs) -> Result<()> {
         }
         if chans.is_empty() {
             bail!("{}: no channel columns besides time_s", file.display());
-        }
-        for (_, x) in &mut chans {
-            x.iter_mut().for_each(|v| *v *= scale);
         }
         let refs: Vec<(&str, &[f64])> = chans
             .iter()
@@ -82,30 +143,38 @@ pub fn run(ctx: &Context, a: &AnalyzeArgs) -> Result<()> {
         let result = identify_record(&refs, rec.fs_hz, &cfg, trace.as_ref())
             .map_err(|e| anyhow!("{e}"))
             .with_context(|| format!("analysing {}", file.display()))?;
-        records.push((file.clone(), rec.fs_hz, result));
+        let modal = chans
+            .iter()
+            .map(|(_, x)| modal_summary(x, rec.fs_hz))
+            .collect::<Result<Vec<_>>>()
+            .with_context(|| format!("modal summary of {}", file.display()))?;
+        records.push((file.clone(), rec.fs_hz, result, modal));
     }
     if ctx.json {
         let out: Vec<_> = records
             .iter()
-            .map(|(file, fs, r)| {
+            .map(|(file, fs, r, modal)| {
                 json!({
                     "file": file,
                     "fs_hz": fs,
                     "f0_hz": f0,
                     "tmd_present": r.tmd_present,
                     "score": r.score,
-                    "channels": r.channels.iter().map(|c| json!({
+                    "channels": r.channels.iter().zip(modal).map(|(c, m)| json!({
                         "name": c.name,
                         "peaks_hz": c.peaks_hz,
                         "split": c.split,
                         "upper_ridge_fraction": c.upper_ridge_fraction,
+                        "fundamental_hz": m["fundamental_hz"],
+                        "free_decay": m["free_decay"],
+                        "ridges": m["ridges"],
                     })).collect::<Vec<_>>(),
                 })
             })
             .collect();
         return print_json(&json!({ "records": out }));
     }
-    for (file, fs, r) in &records {
+    for (file, fs, r, modal) in &records {
         println!(
             "{}  ({fs:.2} Hz, f_s = {f0:.2} Hz): TMD {} (score {:.2})",
             file.display(),
@@ -121,7 +190,7 @@ pub fn run(ctx: &Context, a: &AnalyzeArgs) -> Result<()> {
             "channel", "score", "f_low", "f_high", "f_tmd", "mu_m"
         );
         let f = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.2}"));
-        for c in &r.channels {
+        for (c, m) in r.channels.iter().zip(modal) {
             let s = &c.split;
             let peaks: Vec<String> = c
                 .peaks_hz
@@ -138,6 +207,13 @@ pub fn run(ctx: &Context, a: &AnalyzeArgs) -> Result<()> {
                 f(s.f_tmd_est_hz),
                 f(s.mass_ratio_est),
                 peaks.join(" ")
+            );
+            let xi = m["free_decay"]["damping_ratio"].as_f64();
+            println!(
+                "  {:<22} fundamental {} Hz, free-decay damping {}",
+                "",
+                f(m["fundamental_hz"].as_f64()),
+                xi.map_or("-".to_string(), |v| format!("{:.2} %", 100.0 * v))
             );
         }
     }

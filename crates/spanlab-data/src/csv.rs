@@ -1,0 +1,119 @@
+//! CSV records: a header row (or column names given), one numeric column per channel.
+
+use std::path::Path;
+
+use crate::error::DataError;
+use crate::record::{ReadOptions, Record, Unit, finish};
+
+/// Reads a CSV record: with a header row, or with `opts.columns` for a file without one.
+pub fn read_csv(path: &Path, opts: &ReadOptions) -> Result<Record, DataError> {
+    let text = std::fs::read_to_string(path).map_err(|source| DataError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse_csv(path, &text, opts)
+}
+
+pub(crate) fn parse_csv(path: &Path, text: &str, opts: &ReadOptions) -> Result<Record, DataError> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .peekable();
+    let Some(&(_, first)) = lines.peek() else {
+        return Err(DataError::at(
+            path,
+            None,
+            None,
+            "the file is empty: give a CSV with a header row",
+        ));
+    };
+    let looks_numeric = first.split(',').all(|f| f.trim().parse::<f64>().is_ok());
+    let names: Vec<String> = match (&opts.columns, looks_numeric) {
+        (Some(cols), _) => {
+            if !looks_numeric {
+                lines.next(); // a header row is there too: the given names win
+            }
+            cols.clone()
+        }
+        (None, false) => {
+            let (_, header) = lines.next().unwrap_or((0, ""));
+            header.split(',').map(|c| c.trim().to_string()).collect()
+        }
+        (None, true) => {
+            return Err(DataError::at(
+                path,
+                Some(1),
+                None,
+                "the first row holds numbers, not column names: add a header row (e.g. time_s,acc_L1_m_per_s2) \
+                 or name the columns with --columns time_s,a0",
+            ));
+        }
+    };
+    for (i, c) in names.iter().enumerate() {
+        if c.is_empty() {
+            return Err(DataError::at(
+                path,
+                Some(1),
+                None,
+                format!("column {} has no name: name every column", i + 1),
+            ));
+        }
+        if names[..i].contains(c) {
+            return Err(DataError::at(
+                path,
+                Some(1),
+                Some(c),
+                "this column name appears twice: give each column its own name",
+            ));
+        }
+    }
+    let mut data: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
+    let mut first_line = None;
+    for (idx, line) in lines {
+        let lineno = idx + 1;
+        first_line.get_or_insert(lineno);
+        let fields: Vec<&str> = line.split(',').collect();
+        if fields.len() != names.len() {
+            return Err(DataError::at(
+                path,
+                Some(lineno),
+                None,
+                format!(
+                    "{} fields where there are {} columns: fix the row (is the separator a comma?)",
+                    fields.len(),
+                    names.len()
+                ),
+            ));
+        }
+        for (j, f) in fields.iter().enumerate() {
+            let v: f64 = f.trim().parse().map_err(|_| {
+                DataError::at(
+                    path,
+                    Some(lineno),
+                    Some(&names[j]),
+                    format!("`{}` is not a number: fix or remove the row", f.trim()),
+                )
+            })?;
+            if !v.is_finite() {
+                return Err(DataError::at(
+                    path,
+                    Some(lineno),
+                    Some(&names[j]),
+                    format!("{v} is not a finite number: remove or interpolate the sample"),
+                ));
+            }
+            data[j].push(v);
+        }
+    }
+    let time_col = names.iter().position(|c| c == "time_s");
+    finish(
+        path,
+        names,
+        data,
+        time_col,
+        first_line.unwrap_or(2),
+        opts.unit.unwrap_or(Unit::MPerS2),
+        opts,
+    )
+}

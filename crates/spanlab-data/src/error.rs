@@ -1,0 +1,53 @@
+//! Errors of the record readers: each names the file, the place and the fix.
+
+use std::path::PathBuf;
+
+/// A reader error.
+#[derive(Debug, thiserror::Error)]
+pub enum DataError {
+    /// The file cannot be read.
+    #[error("{}: cannot read the file ({source}): check the path", path.display())]
+    Io {
+        /// File.
+        path: PathBuf,
+        /// Cause.
+        source: std::io::Error,
+    },
+    /// A problem at a place in the file.
+    #[error("{}{}: {message}", path.display(), location(*line, column.as_deref()))]
+    At {
+        /// File.
+        path: PathBuf,
+        /// 1-based line, when it applies.
+        line: Option<usize>,
+        /// Column name, when it applies.
+        column: Option<String>,
+        /// What is wrong and what to do.
+        message: String,
+    },
+}
+
+fn location(line: Option<usize>, column: Option<&str>) -> String {
+    match (line, column) {
+        (Some(l), Some(c)) => format!(", line {l}, column `{c}`"),
+        (Some(l), None) => format!(", line {l}"),
+        (None, Some(c)) => format!(", column `{c}`"),
+        (None, None) => String::new(),
+    }
+}
+
+impl DataError {
+    pub(crate) fn at(
+        path: &std::path::Path,
+        line: Option<usize>,
+        column: Option<&str>,
+        message: impl Into<String>,
+    ) -> Self {
+        Self::At {
+            path: path.to_path_buf(),
+            line,
+            column: column.map(str::to_string),
+            message: message.into(),
+        }
+    }
+}

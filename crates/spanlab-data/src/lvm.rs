@@ -1,0 +1,118 @@
+//! LabVIEW Measurement (LVM) text files, as the USC footbridge records are written: a file
+//! header and a channel header, each closed by a line starting `***End_of_Header***`, then a
+//! row of column names (`X_Value`, the channels, `Comment`) and comma-separated rows. The
+//! unit comes from `Y_Unit_Label`; the rate from the whole time span, since both `Delta_X`
+//! and the printed time column are rounded.
+
+use std::path::Path;
+
+use crate::error::DataError;
+use crate::record::{ReadOptions, Record, Unit, finish};
+
+/// Reads an LVM text record.
+pub fn read_lvm(path: &Path, opts: &ReadOptions) -> Result<Record, DataError> {
+    let text = std::fs::read_to_string(path).map_err(|source| DataError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse_lvm(path, &text, opts)
+}
+
+pub(crate) fn parse_lvm(path: &Path, text: &str, opts: &ReadOptions) -> Result<Record, DataError> {
+    let lines: Vec<&str> = text.lines().collect();
+    let ends: Vec<usize> = lines
+        .iter()
+        .enumerate()
+        .filter(|(_, l)| l.starts_with("***End_of_Header***"))
+        .map(|(i, _)| i)
+        .collect();
+    let Some(&end) = ends.get(1) else {
+        return Err(DataError::at(
+            path,
+            None,
+            None,
+            "an LVM file needs two header blocks, each ending with `***End_of_Header***`: the file is truncated or not LVM",
+        ));
+    };
+    if lines
+        .iter()
+        .any(|l| l.starts_with("Separator,") && !l.starts_with("Separator,Comma"))
+    {
+        return Err(DataError::at(
+            path,
+            None,
+            None,
+            "only comma-separated LVM is read: re-export with `Separator,Comma`",
+        ));
+    }
+    let unit = match lines[ends[0]..end]
+        .iter()
+        .find(|l| l.starts_with("Y_Unit_Label"))
+    {
+        Some(l) => {
+            let label = l.split(',').nth(1).unwrap_or("").trim();
+            Unit::parse(label).ok_or_else(|| {
+                DataError::at(
+                    path,
+                    None,
+                    Some("Y_Unit_Label"),
+                    format!("unknown unit `{label}`: spanlab reads g or m/s2"),
+                )
+            })?
+        }
+        None => opts.unit.unwrap_or(Unit::MPerS2),
+    };
+    let header_line = end + 1;
+    let header = lines.get(header_line).ok_or_else(|| {
+        DataError::at(
+            path,
+            Some(header_line + 1),
+            None,
+            "no column names after the header: the file is truncated",
+        )
+    })?;
+    let cols: Vec<&str> = header.split(',').map(str::trim).collect();
+    // X_Value is the time; a trailing `Comment` column is not a channel.
+    let keep: Vec<usize> = (0..cols.len())
+        .filter(|&i| !cols[i].is_empty() && cols[i] != "Comment")
+        .collect();
+    let names: Vec<String> = keep
+        .iter()
+        .map(|&i| {
+            if cols[i] == "X_Value" {
+                "time_s".to_string()
+            } else {
+                cols[i].to_string()
+            }
+        })
+        .collect();
+    let mut data: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
+    for (idx, line) in lines.iter().enumerate().skip(header_line + 1) {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let fields: Vec<&str> = line.split(',').collect();
+        for (slot, &i) in keep.iter().enumerate() {
+            let raw = fields.get(i).map(|f| f.trim()).unwrap_or("");
+            let v: f64 = raw.parse().map_err(|_| {
+                DataError::at(
+                    path,
+                    Some(idx + 1),
+                    Some(&names[slot]),
+                    format!("`{raw}` is not a number: fix or remove the row"),
+                )
+            })?;
+            if !v.is_finite() {
+                return Err(DataError::at(
+                    path,
+                    Some(idx + 1),
+                    Some(&names[slot]),
+                    format!("{v} is not a finite number: remove or interpolate the sample"),
+                ));
+            }
+            data[slot].push(v);
+        }
+    }
+    let time_col = names.iter().position(|c| c == "time_s");
+    finish(path, names, data, time_col, header_line + 2, unit, opts)
+}

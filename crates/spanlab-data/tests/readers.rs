@@ -1,0 +1,223 @@
+//! Readers: every bad input is an error naming the file and the place, never a panic.
+
+use std::path::PathBuf;
+
+use spanlab_data::{ReadOptions, TimeBase, Unit, read_record};
+
+fn write(name: &str, body: &[u8]) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("spanlab-data-{}", std::process::id()));
+    std::fs::create_dir_all(&d).expect("dir");
+    let p = d.join(name);
+    std::fs::write(&p, body).expect("write");
+    p
+}
+
+fn err(name: &str, body: &str, opts: &ReadOptions) -> String {
+    let p = write(name, body.as_bytes());
+    let e = read_record(&p, opts).expect_err("should fail").to_string();
+    assert!(e.contains(name), "{e}");
+    e
+}
+
+fn rows(n: usize, dt: f64) -> String {
+    (0..n)
+        .map(|k| format!("{},{}\n", k as f64 * dt, (k as f64 * 0.3).sin()))
+        .collect()
+}
+
+#[test]
+fn header_csv_reads_with_its_time_base() {
+    let p = write(
+        "ok.csv",
+        format!("time_s,a\n{}", rows(100, 0.01)).as_bytes(),
+    );
+    let r = read_record(&p, &ReadOptions::default()).expect("read");
+    assert!((r.fs_hz - 100.0).abs() < 1e-9);
+    assert_eq!(r.channels.len(), 1);
+    assert_eq!(r.channels[0].samples.len(), 100);
+    // --unit g converts to m/s².
+    let g = read_record(
+        &p,
+        &ReadOptions {
+            unit: Some(Unit::G),
+            ..ReadOptions::default()
+        },
+    )
+    .expect("read");
+    assert!((g.channels[0].samples[5] - 9.80665 * r.channels[0].samples[5]).abs() < 1e-12);
+}
+
+#[test]
+fn headerless_csv_needs_column_names() {
+    let body = rows(50, 0.0025);
+    let e = err("nohead.csv", &body, &ReadOptions::default());
+    assert!(e.contains("--columns"), "{e}");
+    let p = write("nohead2.csv", body.as_bytes());
+    let opts = ReadOptions {
+        columns: Some(vec!["time_s".into(), "a0".into()]),
+        ..ReadOptions::default()
+    };
+    let r = read_record(&p, &opts).expect("read");
+    assert_eq!(r.channels[0].name, "a0");
+    assert!((r.fs_hz - 400.0).abs() < 1e-6);
+}
+
+#[test]
+fn every_bad_input_names_the_place_and_the_fix() {
+    let o = ReadOptions::default();
+    assert!(err("empty.csv", "", &o).contains("empty"));
+    assert!(err("nan.csv", "time_s,a\n0,1\n0.01,NaN\n", &o).contains("line 3, column `a`"));
+    assert!(err("inf.csv", "time_s,a\n0,1\n0.01,inf\n", &o).contains("finite"));
+    assert!(err("text.csv", "time_s,a\n0,1\n0.01,abc\n", &o).contains("`abc` is not a number"));
+    assert!(err("fields.csv", "time_s,a\n0,1\n0.01;2\n", &o).contains("separator"));
+    assert!(err("dup.csv", "a,a\n1,2\n", &o).contains("appears twice"));
+    assert!(err("back.csv", "time_s,a\n0,1\n0.02,1\n0.01,1\n", &o).contains("backwards"));
+    assert!(err("notime.csv", "a\n1\n2\n", &o).contains("--fs"));
+    assert!(err("one.csv", "time_s,a\n0,1\n", &o).contains("two samples"));
+    let e = err("uneven.csv", "time_s,a\n0,1\n0.01,2\n0.03,3\n0.04,1\n", &o);
+    assert!(
+        e.contains("uneven time step") && e.contains("--resample") && e.contains("line 4"),
+        "{e}"
+    );
+}
+
+#[test]
+fn printed_time_rounding_is_tolerated_and_jitter_reported_or_resampled() {
+    // A 7314.29 Hz time column printed to 1 µs (as the footbridge file is).
+    let fs = 51200.0 / 7.0;
+    let body: String = (0..2000)
+        .map(|k| format!("{:.6},{}\n", k as f64 / fs, k % 7))
+        .collect();
+    let p = write("rounded.csv", format!("time_s,a\n{body}").as_bytes());
+    let r = read_record(&p, &ReadOptions::default()).expect("rounding tolerated");
+    assert!((r.fs_hz / fs - 1.0).abs() < 1e-6);
+    let TimeBase::Column { jitter, resampled } = r.time_base else {
+        panic!("column")
+    };
+    assert!(jitter > 0.0 && jitter < 0.01 && !resampled);
+    // Uneven sampling resampled on request, linear in between.
+    let p = write("uneven2.csv", b"time_s,a\n0,0\n0.01,1\n0.03,3\n0.04,4\n");
+    let r = read_record(
+        &p,
+        &ReadOptions {
+            resample: true,
+            ..ReadOptions::default()
+        },
+    )
+    .expect("resampled");
+    let s = &r.channels[0].samples;
+    assert!(
+        (s[1] - 4.0 / 3.0).abs() < 1e-12 && (s[2] - 8.0 / 3.0).abs() < 1e-12,
+        "{s:?}"
+    );
+}
+
+const LVM: &str = "LabVIEW Measurement,\nSeparator,Comma\n***End_of_Header***,\n,\nChannels,2,,\nY_Unit_Label,g,g,\nDelta_X,0.001,0.001,\n***End_of_Header***,,,\nX_Value,Acceleration_0,Acceleration_1,Comment\n";
+
+#[test]
+fn lvm_reads_names_units_and_rate() {
+    let body: String = (0..500)
+        .map(|k| format!("{:.6},{},{}\n", k as f64 / 1000.0, 0.5, -0.25))
+        .collect();
+    let p = write("ok.lvm", format!("{LVM}{body}").as_bytes());
+    let r = read_record(&p, &ReadOptions::default()).expect("lvm");
+    assert_eq!(
+        r.channels
+            .iter()
+            .map(|c| c.name.as_str())
+            .collect::<Vec<_>>(),
+        ["Acceleration_0", "Acceleration_1"]
+    );
+    assert_eq!(r.channels[0].unit, Unit::G);
+    assert!((r.channels[0].samples[0] - 0.5 * 9.80665).abs() < 1e-12);
+    assert!((r.fs_hz - 1000.0).abs() < 1e-6);
+    let e = err(
+        "trunc.lvm",
+        "LabVIEW Measurement,\nSeparator,Comma\n***End_of_Header***,\n",
+        &ReadOptions::default(),
+    );
+    assert!(e.contains("two header blocks"));
+    let e = err(
+        "unit.lvm",
+        &LVM.replace("Y_Unit_Label,g,g", "Y_Unit_Label,furlongs,g"),
+        &ReadOptions::default(),
+    );
+    assert!(e.contains("unknown unit `furlongs`"), "{e}");
+}
+
+/// Random bytes and mutated valid files (truncated, wrong separators, huge numbers, duplicate
+/// headers): each read returns a record or an error, and never panics.
+#[test]
+fn hostile_input_never_panics() {
+    let valid = format!(
+        "time_s,a,b\n{}",
+        (0..64)
+            .map(|k| format!("{},{},{}\n", k as f64 * 0.01, k, -(k as i64)))
+            .collect::<String>()
+    );
+    let lvm = format!(
+        "{LVM}{}",
+        (0..64)
+            .map(|k| format!("{:.6},{},{}\n", k as f64 / 1000.0, k, k))
+            .collect::<String>()
+    );
+    let mut state = 0x2545F4914F6CDD1Du64;
+    let mut next = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let opts = [
+        ReadOptions::default(),
+        ReadOptions {
+            fs_hz: Some(100.0),
+            ..ReadOptions::default()
+        },
+        ReadOptions {
+            columns: Some(vec!["time_s".into(), "a".into(), "b".into()]),
+            resample: true,
+            ..ReadOptions::default()
+        },
+    ];
+    for case in 0..3000 {
+        let base = if case % 2 == 0 {
+            valid.as_bytes()
+        } else {
+            lvm.as_bytes()
+        };
+        let mut bytes: Vec<u8> = match case % 5 {
+            0 => (0..(next() % 400)).map(|_| next() as u8).collect(),
+            1 => base[..(next() as usize % base.len())].to_vec(),
+            2 => base
+                .iter()
+                .map(|b| {
+                    if *b == b',' && next() % 5 == 0 {
+                        b';'
+                    } else {
+                        *b
+                    }
+                })
+                .collect(),
+            3 => {
+                let mut v = base.to_vec();
+                for _ in 0..(next() % 8) {
+                    let i = next() as usize % v.len();
+                    v[i] = b"9e999-.,\n"[next() as usize % 9];
+                }
+                v
+            }
+            _ => {
+                let s = String::from_utf8_lossy(base).replace("time_s,a,b", "a,a,time_s");
+                s.into_bytes()
+            }
+        };
+        if next() % 7 == 0 {
+            bytes.extend_from_slice(b"1e308,1e308,1e308\n");
+        }
+        let p = write("fuzz.dat", &bytes);
+        for o in &opts {
+            let _ = read_record(&p, o);
+        }
+    }
+}
