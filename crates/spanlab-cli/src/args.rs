@@ -56,6 +56,21 @@ pub enum Command {
     /// Optimal TMD parameters by the paper's Table 1 rules for the configured beam and TMD mass.
     #[command(after_help = "Example:\n  spanlab design --json")]
     Design,
+    /// Feature table (Parquet or CSV) of records or manifests, for classifiers.
+    #[command(
+        after_help = "Examples:\n  spanlab features datasets/paper-reference/manifest.toml --out out/features.parquet\n  spanlab features rec.csv --out out/f.csv --window-s 8"
+    )]
+    Features(FeaturesArgs),
+    /// Labelled scenario sweep: simulate, measure, featurise, write Hive-partitioned Parquet.
+    #[command(
+        after_help = "Examples:\n  spanlab sweep --out out/sweep --n 10000 --seed 7\n  spanlab sweep --out /shared/sweep --n 100000 --shard 3/16   # one of 16 machines"
+    )]
+    Sweep(SweepArgs),
+    /// Generate a shipped data set (`paper-reference`: the paper's Figure 4-7 cases).
+    #[command(
+        after_help = "Example:\n  spanlab dataset paper-reference --out datasets/paper-reference"
+    )]
+    Dataset(DatasetArgs),
     /// Analyse acceleration records (CSV) for a split fundamental, i.e. a TMD at work.
     #[command(
         after_help = "Examples:\n  spanlab analyze out/paper.csv --json\n  spanlab analyze rec.csv --fs 400 --unit g --f0-hz 9.8 --channel a0"
@@ -117,14 +132,14 @@ pub enum UnitChoice {
     G,
 }
 
-/// `spanlab analyze`.
+/// How records are read (shared by `analyze` and `features`).
 #[derive(Debug, Args)]
-pub struct AnalyzeArgs {
-    /// Records: CSV (a header row, or --columns) or LabVIEW LVM text; a `time_s` column
-    /// (LVM: `X_Value`) gives the time base.
+pub struct RecordArgs {
+    /// Records: CSV (a header row, or --columns), LabVIEW LVM text, Parquet, or a data set
+    /// manifest (`manifest.toml`); a `time_s` column (LVM: `X_Value`) gives the time base.
     #[arg(required = true, value_name = "FILE")]
     pub files: Vec<PathBuf>,
-    /// Analyse only these channels (repeatable; default: every column but time_s).
+    /// Use only these channels (repeatable; default: every column but time_s).
     #[arg(long = "channel", value_name = "NAME")]
     pub channels: Vec<String>,
     /// The bare span's expected fundamental in Hz (default: the model's, for the configured beam).
@@ -146,6 +161,72 @@ pub struct AnalyzeArgs {
     /// Seconds of free vibration at the end of each record for the tail test (0: none).
     #[arg(long, value_name = "S", default_value_t = 2.5)]
     pub tail_s: f64,
+}
+
+/// `spanlab features`.
+#[derive(Debug, Args)]
+pub struct FeaturesArgs {
+    /// Inputs and how to read them.
+    #[command(flatten)]
+    pub input: RecordArgs,
+    /// Output table: FILE.parquet or FILE.csv.
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+    /// Also one row per window of this many seconds (hop: half a window; at least 4 s).
+    #[arg(long, value_name = "S")]
+    pub window_s: Option<f64>,
+}
+
+/// `spanlab sweep`.
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    /// Output folder: features/shard=<i>/part-0.parquet (and records/shard=<i>/ with --records).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Sweep specification (TOML: n, seed, ranges, or a [grid]); flags override it.
+    #[arg(long, value_name = "FILE")]
+    pub spec: Option<PathBuf>,
+    /// Number of random cases.
+    #[arg(long)]
+    pub n: Option<usize>,
+    /// Seed of the draws and the sensor noise.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Run only shard i of n (0-based, cases with index mod n = i), e.g. --shard 3/16.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+    /// Also write each measured record as Parquet.
+    #[arg(long)]
+    pub records: bool,
+}
+
+/// `spanlab dataset`.
+#[derive(Debug, Args)]
+pub struct DatasetArgs {
+    /// Which data set.
+    #[arg(value_enum)]
+    pub name: DatasetName,
+    /// Output folder (its manifest.toml and records).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+}
+
+/// Shipped data sets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum DatasetName {
+    /// The paper's Figure 4-7 cases simulated by spanlab, with the G-Link-200 sensor model.
+    PaperReference,
+}
+
+/// `spanlab analyze`.
+#[derive(Debug, Args)]
+pub struct AnalyzeArgs {
+    /// Inputs and how to read them.
+    #[command(flatten)]
+    pub input: RecordArgs,
+    /// Also write the feature table of the analysed records (FILE.parquet or FILE.csv).
+    #[arg(long, value_name = "FILE")]
+    pub features: Option<PathBuf>,
     /// Test the records against the model's frozen-time frequency trace of the configured
     /// crossing (records must start when the mass enters, as `spanlab simulate` writes them).
     #[arg(long)]

@@ -33,6 +33,9 @@ fn main() -> std::process::ExitCode {
             Command::Eigen(a) => commands::eigen::run(&ctx, a),
             Command::Design => commands::design::run(&ctx),
             Command::Analyze(a) => commands::analyze::run(&ctx, a),
+            Command::Features(a) => commands::features::run(&ctx, a),
+            Command::Sweep(a) => commands::sweep::run(&ctx, a),
+            Command::Dataset(a) => commands::dataset::run(&ctx, a),
         }
     })();
     match result {

@@ -341,3 +341,78 @@ fn analyze_reads_lvm_and_headerless_csv() {
         );
     }
 }
+
+#[test]
+fn dataset_features_and_sweep_commands_write_their_tables() {
+    let dir = scratch("ds");
+    let d = dir.to_str().expect("utf8");
+    assert!(
+        spanlab(&["dataset", "paper-reference", "--out", d, "-q"])
+            .status
+            .success()
+    );
+    let manifest = dir.join("manifest.toml");
+    assert!(manifest.is_file());
+    let out = scratch("ds-features.csv");
+    let v = json(&[
+        "features",
+        manifest.to_str().expect("utf8"),
+        "--out",
+        out.to_str().expect("utf8"),
+        "--json",
+        "-q",
+    ]);
+    // 10 records: 9 with a TMD channel (3 channels), 1 without (2).
+    assert_eq!(v["rows"], 29);
+    let text = std::fs::read_to_string(&out).expect("csv");
+    assert!(text.starts_with("record,channel,station_m,window_start_s,tmd_present"));
+    // analyze --features writes the same kind of table; a manifest is an input too.
+    let f2 = scratch("an-features.parquet");
+    let r = spanlab(&[
+        "analyze",
+        manifest.to_str().expect("utf8"),
+        "--features",
+        f2.to_str().expect("utf8"),
+        "-q",
+    ]);
+    assert!(r.status.success() && f2.is_file());
+    // Two shards of a small sweep land in Hive partitions.
+    let sw = scratch("sweep");
+    for shard in ["0/2", "1/2"] {
+        let v = json(&[
+            "sweep",
+            "--out",
+            sw.to_str().expect("utf8"),
+            "--n",
+            "6",
+            "--shard",
+            shard,
+            "--records",
+            "--json",
+            "-q",
+        ]);
+        assert_eq!(v["scenarios"], 3);
+    }
+    for shard in 0..2 {
+        assert!(
+            sw.join(format!("features/shard={shard}/part-0.parquet"))
+                .is_file()
+        );
+        assert!(
+            sw.join(format!("records/shard={shard}"))
+                .read_dir()
+                .expect("records")
+                .count()
+                == 3
+        );
+    }
+    let r = spanlab(&[
+        "sweep",
+        "--out",
+        sw.to_str().expect("utf8"),
+        "--shard",
+        "2/2",
+    ]);
+    assert_eq!(r.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("0 <= i < n"));
+}

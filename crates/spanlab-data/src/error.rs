@@ -13,6 +13,24 @@ pub enum DataError {
         /// Cause.
         source: std::io::Error,
     },
+    /// Feature extraction failed for a channel.
+    #[error("record `{record}`, channel `{channel}`: {message}")]
+    Feature {
+        /// Record id.
+        record: String,
+        /// Channel.
+        channel: String,
+        /// What went wrong.
+        message: String,
+    },
+    /// Writing or reading a table failed.
+    #[error("{}: {message}", path.display())]
+    Table {
+        /// File.
+        path: PathBuf,
+        /// What went wrong and what to do.
+        message: String,
+    },
     /// A problem at a place in the file.
     #[error("{}{}: {message}", path.display(), location(*line, column.as_deref()))]
     At {

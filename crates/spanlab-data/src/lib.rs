@@ -9,8 +9,12 @@
 
 mod csv;
 mod error;
+pub mod features;
 mod lvm;
+pub mod manifest;
 mod record;
+pub mod sweep;
+pub mod table;
 
 pub use csv::read_csv;
 pub use error::DataError;

@@ -94,9 +94,12 @@ pub struct ReadOptions {
 /// (the footbridge files: 0.4 % and 0.5 %), far below a dropped sample (100 %).
 pub(crate) const MAX_JITTER: f64 = 0.02;
 
-/// Reads a record, choosing the reader by content: LabVIEW LVM text (first line
-/// `LabVIEW Measurement`), else CSV.
+/// Reads a record, choosing the reader by extension and content: Parquet (`.parquet`),
+/// LabVIEW LVM text (first line `LabVIEW Measurement`), else CSV.
 pub fn read_record(path: &Path, opts: &ReadOptions) -> Result<Record, DataError> {
+    if path.extension().and_then(|e| e.to_str()) == Some("parquet") {
+        return crate::table::read_record_parquet(path, opts);
+    }
     let text = std::fs::read_to_string(path).map_err(|source| DataError::Io {
         path: path.to_path_buf(),
         source,

@@ -1,16 +1,16 @@
 //! `spanlab analyze`: TMD identification on acceleration records.
 
-use anyhow::{Context as _, Result, anyhow, bail};
+use anyhow::{Context as _, Result, anyhow};
 use serde_json::{Value, json};
-use spanlab_data::{ReadOptions, Unit, read_record};
-use spanlab_identify::{IdentifyConfig, identify_record};
+use spanlab_identify::identify_record;
 use spanlab_signal::{
     PeakOptions, RidgeOptions, SpectrogramConfig, Stft, free_decay_damping, fundamental_hz,
     track_ridges,
 };
 
+use super::inputs::{identify_config, load};
 use super::{Context, print_json};
-use crate::args::{AnalyzeArgs, UnitChoice};
+use crate::args::AnalyzeArgs;
 
 /// Modal summary of one channel: its fundamental, the damping of its free decay, and the
 /// three longest spectrogram ridges (the paper's window) between 1 Hz and min(100 Hz, 0.4 fs).
@@ -54,24 +54,8 @@ fn modal_summary(x: &[f64], fs: f64) -> Result<Value> {
 
 /// Runs the command.
 pub fn run(ctx: &Context, a: &AnalyzeArgs) -> Result<()> {
-    let f0 = match a.f0_hz {
-        Some(f) if f.is_finite() && f > 0.0 => f,
-        Some(f) => {
-            bail!("--f0-hz {f}: give the bare span's fundamental as a positive number of Hz")
-        }
-        None => spanlab_model::frozen_modes(&ctx.cfg.scenario(), None, false)?.frequencies_hz[0],
-    };
-    if !(a.tail_s.is_finite() && a.tail_s >= 0.0) {
-        bail!(
-            "--tail-s {}: give a non-negative number of seconds",
-            a.tail_s
-        );
-    }
-    let cfg = IdentifyConfig {
-        f0_hz: f0,
-        tail_s: a.tail_s,
-        ..IdentifyConfig::default()
-    };
+    let cfg = identify_config(ctx, &a.input)?;
+    let f0 = cfg.f0_hz;
     ctx.log
         .debug(format!("expected bare fundamental f_s = {f0:.3} Hz"));
     let trace = if a.trace {
@@ -82,73 +66,33 @@ pub fn run(ctx: &Context, a: &AnalyzeArgs) -> Result<()> {
     } else {
         None
     };
-    let opts = ReadOptions {
-        fs_hz: a.fs,
-        columns: a
-            .columns
-            .as_ref()
-            .map(|c| c.split(',').map(|s| s.trim().to_string()).collect()),
-        unit: Some(match a.unit {
-            UnitChoice::MPerS2 => Unit::MPerS2,
-            UnitChoice::G => Unit::G,
-        }),
-        resample: a.resample,
-    };
+    let inputs = load(ctx, &a.input)?;
     let mut records = Vec::new();
-    for file in &a.files {
-        let rec = read_record(file, &opts)?;
-        if let spanlab_data::TimeBase::Column { jitter, resampled } = rec.time_base {
-            ctx.log.debug(format!(
-                "{}: {:.4} Hz from the time column, step jitter {:.2} %{}",
-                file.display(),
-                rec.fs_hz,
-                100.0 * jitter,
-                if resampled { ", resampled" } else { "" }
-            ));
-        }
-        let mut chans: Vec<(String, Vec<f64>)> = rec
-            .channels
-            .into_iter()
-            .map(|c| (c.name, c.samples))
-            .collect();
-        if !a.channels.is_empty() {
-            for want in &a.channels {
-                if !chans.iter().any(|(n, _)| n == want) {
-                    let have: Vec<&str> = chans.iter().map(|(n, _)| n.as_str()).collect();
-                    bail!(
-                        "{}: no channel `{want}`: the file has {}",
-                        file.display(),
-                        have.join(", ")
-                    );
-                }
-            }
-            chans.retain(|(n, _)| a.channels.contains(n));
-        }
-        if chans.is_empty() {
-            bail!("{}: no channel columns besides time_s", file.display());
-        }
+    for inp in &inputs {
+        let (file, chans) = (&inp.path, &inp.channels);
+        let rec_fs = inp.fs_hz;
         let refs: Vec<(&str, &[f64])> = chans
             .iter()
             .map(|(n, x)| (n.as_str(), x.as_slice()))
             .collect();
-        let window = (rec.fs_hz).round() as usize;
-        let n = refs[0].1.len();
-        if n < 2 * window.max(8) {
-            bail!(
-                "{}: {n} samples at {:.3} Hz are fewer than two analysis windows of 1 s: record at least 2 s",
-                file.display(),
-                rec.fs_hz
-            );
-        }
-        let result = identify_record(&refs, rec.fs_hz, &cfg, trace.as_ref())
+        let result = identify_record(&refs, rec_fs, &cfg, trace.as_ref())
             .map_err(|e| anyhow!("{e}"))
             .with_context(|| format!("analysing {}", file.display()))?;
         let modal = chans
             .iter()
-            .map(|(_, x)| modal_summary(x, rec.fs_hz))
+            .map(|(_, x)| modal_summary(x, rec_fs))
             .collect::<Result<Vec<_>>>()
             .with_context(|| format!("modal summary of {}", file.display()))?;
-        records.push((file.clone(), rec.fs_hz, result, modal));
+        records.push((file.clone(), rec_fs, result, modal));
+    }
+    if let Some(path) = &a.features {
+        let rows = super::features::rows(&inputs, &cfg, None)?;
+        super::features::write(&rows, path)?;
+        ctx.log.info(format!(
+            "wrote {} feature rows to {}",
+            rows.len(),
+            path.display()
+        ));
     }
     if ctx.json {
         let out: Vec<_> = records

@@ -1,9 +1,13 @@
 //! What each command does, apart from its clap grammar.
 
 pub mod analyze;
+pub mod dataset;
 pub mod design;
 pub mod eigen;
+pub mod features;
+pub mod inputs;
 pub mod simulate;
+pub mod sweep;
 
 use crate::config::WorkspaceConfig;
 use crate::output::Log;

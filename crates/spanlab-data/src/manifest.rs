@@ -1,0 +1,81 @@
+//! Data set manifests: `datasets/<name>/manifest.toml` lists a set's records and labels.
+//!
+//! ```toml
+//! name = "paper-reference"
+//! description = "..."
+//! [[records]]
+//! file = "m27_v033_as-built.parquet"   # relative to the manifest
+//! [records.labels]
+//! tmd_present = true
+//! mass_kg = 27.0
+//! ```
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::DataError;
+use crate::features::Labels;
+
+/// A data set.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Manifest {
+    /// Name.
+    pub name: String,
+    /// What it is and how it was made.
+    #[serde(default)]
+    pub description: String,
+    /// Records.
+    pub records: Vec<ManifestRecord>,
+}
+
+/// One record of a manifest.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ManifestRecord {
+    /// File, relative to the manifest's folder.
+    pub file: PathBuf,
+    /// Channels to use (default: all).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub channels: Vec<String>,
+    /// Labels.
+    #[serde(default)]
+    pub labels: Labels,
+}
+
+/// Reads a manifest; record paths come back resolved against its folder.
+pub fn read_manifest(path: &Path) -> Result<Manifest, DataError> {
+    let text = std::fs::read_to_string(path).map_err(|source| DataError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let mut m: Manifest = toml::from_str(&text).map_err(|e| {
+        DataError::at(
+            path,
+            None,
+            None,
+            format!("{}: fix the manifest", e.message()),
+        )
+    })?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    for r in &mut m.records {
+        r.file = dir.join(&r.file);
+    }
+    Ok(m)
+}
+
+/// Writes a manifest through a temporary (record paths as given: relative to `path`'s folder).
+pub fn write_manifest(m: &Manifest, path: &Path) -> Result<(), DataError> {
+    let text =
+        toml::to_string_pretty(m).map_err(|e| DataError::at(path, None, None, e.to_string()))?;
+    let tmp = path.with_extension("toml.tmp");
+    std::fs::write(&tmp, text).map_err(|source| DataError::Io {
+        path: tmp.clone(),
+        source,
+    })?;
+    std::fs::rename(&tmp, path).map_err(|source| DataError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
