@@ -221,3 +221,65 @@ fn hostile_input_never_panics() {
         }
     }
 }
+
+mod property {
+    use proptest::prelude::*;
+    use spanlab_data::{ReadOptions, read_record};
+
+    fn valid_csv() -> String {
+        format!(
+            "time_s,a,b\n{}",
+            (0..40)
+                .map(|k| format!("{},{},{}\n", k as f64 * 0.01, k, -(k as i64)))
+                .collect::<String>()
+        )
+    }
+
+    fn read_all(name: &str, bytes: &[u8]) {
+        let p = super::write(name, bytes);
+        for o in [
+            ReadOptions::default(),
+            ReadOptions {
+                fs_hz: Some(128.0),
+                ..ReadOptions::default()
+            },
+            ReadOptions {
+                columns: Some(vec!["time_s".into(), "a".into()]),
+                resample: true,
+                ..ReadOptions::default()
+            },
+        ] {
+            let _ = read_record(&p, &o);
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(2000))]
+
+        /// Random bytes, as CSV/LVM text and as Parquet: a record or an error, never a panic.
+        #[test]
+        fn random_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..600)) {
+            read_all("prop.csv", &bytes);
+            read_all("prop.parquet", &bytes);
+        }
+
+        /// A valid file cut short, with bytes replaced and lines duplicated.
+        #[test]
+        fn mutated_files_never_panic(cut in 0usize..600, edits in proptest::collection::vec((0usize..600, any::<u8>()), 0..6), dup in any::<bool>()) {
+            let mut v = valid_csv().into_bytes();
+            for (i, b) in edits {
+                let n = v.len();
+                v[i % n] = b;
+            }
+            if dup {
+                let head: Vec<u8> = v.iter().take_while(|b| **b != b'\n').copied().collect();
+                v.splice(0..0, head.into_iter().chain([b'\n']));
+            }
+            v.truncate(cut.min(v.len()));
+            read_all("mut.csv", &v);
+            let mut lvm = format!("LabVIEW Measurement,\nSeparator,Comma\n***End_of_Header***,\n***End_of_Header***,\nX_Value,A,Comment\n{}", String::from_utf8_lossy(&v)).into_bytes();
+            lvm.truncate(cut.max(40).min(lvm.len()));
+            read_all("mut.lvm", &lvm);
+        }
+    }
+}
