@@ -44,6 +44,10 @@ pub struct Channel {
     pub name: String,
     /// Unit the file gave the samples in (they are stored converted to m/s²).
     pub unit: Unit,
+    /// Station position on the span in m, when known.
+    pub station_m: Option<f64>,
+    /// Sensor description, when known.
+    pub sensor: Option<String>,
     /// Samples in m/s².
     pub samples: Vec<f64>,
 }
@@ -74,6 +78,8 @@ pub struct Record {
     pub time_base: TimeBase,
     /// Channels, in file order.
     pub channels: Vec<Channel>,
+    /// Labels, where known (simulated records; a manifest's for files).
+    pub labels: crate::features::Labels,
 }
 
 /// Reader options.
@@ -259,12 +265,15 @@ fn build(
         source: path.to_path_buf(),
         fs_hz: fs,
         time_base,
+        labels: crate::features::Labels::default(),
         channels: names
             .into_iter()
             .zip(data)
             .map(|(name, samples)| Channel {
                 name,
                 unit,
+                station_m: None,
+                sensor: None,
                 samples: samples.into_iter().map(|v| v * k).collect(),
             })
             .collect(),

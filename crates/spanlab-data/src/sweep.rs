@@ -196,9 +196,30 @@ pub fn measure(case: &Case, sensor: &SensorModel) -> Result<Record, DataError> {
             let samples = sensor
                 .measure(a, fs_sim, i as u64)
                 .map_err(|e| fail(e.to_string()))?;
+            let station_m = case
+                .scenario
+                .stations
+                .iter()
+                .find(|s| name == format!("acc_{}_m_per_s2", s.name))
+                .map(|s| s.position_m)
+                .or_else(|| {
+                    case.scenario
+                        .tmds
+                        .iter()
+                        .find(|t| name == format!("acc_{}_m_per_s2", t.name))
+                        .map(|t| t.position_m)
+                });
             Ok(Channel {
                 name,
                 unit: Unit::MPerS2,
+                station_m,
+                sensor: Some(format!(
+                    "model: {} ug/sqrt(Hz), {} bit over +-{} g, {} Hz",
+                    sensor.noise_density_g_per_sqrt_hz * 1e6,
+                    sensor.resolution_bits,
+                    sensor.range_g,
+                    sensor.sample_rate_hz
+                )),
                 samples,
             })
         })
@@ -208,6 +229,7 @@ pub fn measure(case: &Case, sensor: &SensorModel) -> Result<Record, DataError> {
         fs_hz: sensor.sample_rate_hz,
         time_base: TimeBase::Given,
         channels,
+        labels: case.labels.clone(),
     })
 }
 
@@ -221,17 +243,11 @@ pub fn case_features(
         .channels
         .iter()
         .map(|c| {
-            let station = case
-                .scenario
-                .stations
-                .iter()
-                .find(|s| c.name == format!("acc_{}_m_per_s2", s.name))
-                .map(|s| s.position_m);
             channel_features(
                 ChannelInput {
                     record: &case.id(),
                     channel: &c.name,
-                    station_m: station,
+                    station_m: c.station_m,
                     samples: &c.samples,
                     fs_hz: record.fs_hz,
                 },
