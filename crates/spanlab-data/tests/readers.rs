@@ -283,3 +283,41 @@ mod property {
         }
     }
 }
+
+mod parquet_mutations {
+    use proptest::prelude::*;
+    use spanlab_data::table::{record_frame, write_table};
+    use spanlab_data::{ReadOptions, read_record};
+
+    fn valid_parquet() -> Vec<u8> {
+        let p = super::write("valid-src.parquet", b"");
+        let rec = read_record(
+            &super::write(
+                "src.csv",
+                b"time_s,a\n0,1\n0.01,2\n0.02,3\n0.03,4\n0.04,5\n",
+            ),
+            &ReadOptions::default(),
+        )
+        .expect("csv");
+        let mut df = record_frame(&rec).expect("frame");
+        write_table(&mut df, &p).expect("write");
+        std::fs::read(&p).expect("bytes")
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(500))]
+
+        /// A valid Parquet record truncated or with bytes replaced: an error, never a panic.
+        #[test]
+        fn mutated_parquet_never_panics(cut in 0usize..4096, edits in proptest::collection::vec((0usize..4096, any::<u8>()), 0..4)) {
+            let mut v = valid_parquet();
+            for (i, b) in edits {
+                let n = v.len();
+                v[i % n] = b;
+            }
+            v.truncate(cut.min(v.len()).max(1));
+            let p = super::write("mut.parquet", &v);
+            let _ = read_record(&p, &ReadOptions::default());
+        }
+    }
+}
