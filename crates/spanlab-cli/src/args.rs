@@ -10,7 +10,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
     name = "spanlab",
     version,
     about,
-    after_help = "Examples:\n  spanlab eigen --json\n  spanlab design\n  spanlab simulate --out out/paper.csv --set moving_mass.mass_kg=18\n  spanlab simulate --out out/dh.csv --tmd den-hartog --solver zoh --json\n  spanlab analyze out/paper.csv --json"
+    after_help = "Examples:\n  spanlab run pipelines/paper.toml            # the paper's Figures 4-7, figures, .rrd, summary\n  spanlab validate                             # closed-form checks of the model\n  spanlab eigen --json\n  spanlab design\n  spanlab simulate --out out/paper.csv --rrd out/paper.rrd --set moving_mass.mass_kg=18\n  spanlab simulate --tmd den-hartog --solver zoh --spawn\n  spanlab analyze out/paper.csv --trace --rrd out/analysis.rrd --json"
 )]
 pub struct Cli {
     /// Options every command shares.
@@ -47,7 +47,7 @@ pub struct GlobalArgs {
 pub enum Command {
     /// Simulate the configured crossing and write the acceleration channels as CSV.
     #[command(
-        after_help = "Example:\n  spanlab simulate --out out/paper.csv --solver default --tmd configured --json"
+        after_help = "Examples:\n  spanlab simulate --out out/paper.csv --solver default --tmd configured --json\n  spanlab simulate --rrd out/paper.rrd --connect   # save and stream to a running viewer"
     )]
     Simulate(SimulateArgs),
     /// Frozen-time eigen-analysis with and without the TMDs (mass optionally held on the span).
@@ -73,9 +73,35 @@ pub enum Command {
     Dataset(DatasetArgs),
     /// Analyse acceleration records (CSV) for a split fundamental, i.e. a TMD at work.
     #[command(
-        after_help = "Examples:\n  spanlab analyze out/paper.csv --json\n  spanlab analyze rec.csv --fs 400 --unit g --f0-hz 9.8 --channel a0"
+        after_help = "Examples:\n  spanlab analyze out/paper.csv --json\n  spanlab analyze rec.csv --fs 400 --unit g --f0-hz 9.8 --channel a0 --rrd out/rec.rrd\n  spanlab analyze datasets/paper-reference/manifest.toml --out out/features.parquet"
     )]
     Analyze(AnalyzeArgs),
+    /// Run a declarative pipeline (pipelines/NAME.toml): simulate, sensor, analyze, identify,
+    /// features, log, figures and report stages.
+    #[command(
+        after_help = "Examples:\n  spanlab run pipelines/paper.toml\n  spanlab run pipelines/classifier-dataset.toml --out out/train\n  spanlab run pipelines/real-bridge.toml --connect"
+    )]
+    Run(RunArgs),
+    /// Check the model against closed forms and independent references; prints expected
+    /// against obtained values with a pass or fail per row (exit status 1 on any failure).
+    #[command(after_help = "Example:\n  spanlab validate --json")]
+    Validate(ValidateArgs),
+}
+
+/// Where a run's Rerun recording goes (shared by every command that records).
+#[derive(Debug, Clone, Args, Default)]
+pub struct RecordingArgs {
+    /// Save the Rerun recording to FILE.rrd (written to a temporary, renamed when complete).
+    #[arg(long, value_name = "FILE.rrd")]
+    pub rrd: Option<PathBuf>,
+    /// Stream the recording live to a running viewer [default URL:
+    /// rerun+http://127.0.0.1:9876/proxy].
+    #[arg(long, value_name = "URL", num_args = 0..=1,
+          default_missing_value = "rerun+http://127.0.0.1:9876/proxy")]
+    pub connect: Option<String>,
+    /// Start a viewer (`rerun` on PATH) and stream the recording to it.
+    #[arg(long)]
+    pub spawn: bool,
 }
 
 /// Which TMDs a simulation carries.
@@ -105,13 +131,16 @@ pub enum SolverChoice {
 pub struct SimulateArgs {
     /// Output CSV: time_s, then acc_<station>_m_per_s2 per station, then each TMD's total acceleration.
     #[arg(long, value_name = "FILE.csv")]
-    pub out: PathBuf,
+    pub out: Option<PathBuf>,
     /// Solver (default: the configuration's `solver.method`).
     #[arg(long, value_enum)]
     pub solver: Option<SolverChoice>,
     /// TMDs to simulate with.
     #[arg(long, value_enum, default_value_t = TmdChoice::Configured)]
     pub tmd: TmdChoice,
+    /// Recording outputs.
+    #[command(flatten)]
+    pub recording: RecordingArgs,
 }
 
 /// `spanlab eigen`.
@@ -158,9 +187,10 @@ pub struct RecordArgs {
     /// Resample unevenly sampled records onto a uniform grid instead of refusing them.
     #[arg(long)]
     pub resample: bool,
-    /// Seconds of free vibration at the end of each record for the tail test (0: none).
-    #[arg(long, value_name = "S", default_value_t = 2.5)]
-    pub tail_s: f64,
+    /// Seconds of free vibration at the end of each record for the tail test (0: none;
+    /// default: the configuration's identify.tail_s, 2.5 s).
+    #[arg(long, value_name = "S")]
+    pub tail_s: Option<f64>,
 }
 
 /// `spanlab features`.
@@ -198,6 +228,31 @@ pub struct SweepArgs {
     /// Also write each measured record as Parquet.
     #[arg(long)]
     pub records: bool,
+    /// Recording outputs (a summary of the sweep, one point per case).
+    #[command(flatten)]
+    pub recording: RecordingArgs,
+}
+
+/// `spanlab run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// The pipeline file (pipelines/NAME.toml).
+    #[arg(value_name = "PIPELINE.toml")]
+    pub pipeline: PathBuf,
+    /// Output folder (default: the configuration's output.dir joined with the pipeline's name).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Recording outputs, in addition to the pipeline's own `log` stage file.
+    #[command(flatten)]
+    pub recording: RecordingArgs,
+}
+
+/// `spanlab validate`.
+#[derive(Debug, Args)]
+pub struct ValidateArgs {
+    /// Also write the table as JSON to FILE.
+    #[arg(long, value_name = "FILE.json")]
+    pub out: Option<PathBuf>,
 }
 
 /// `spanlab dataset`.
@@ -224,11 +279,14 @@ pub struct AnalyzeArgs {
     /// Inputs and how to read them.
     #[command(flatten)]
     pub input: RecordArgs,
-    /// Also write the feature table of the analysed records (FILE.parquet or FILE.csv).
-    #[arg(long, value_name = "FILE")]
-    pub features: Option<PathBuf>,
+    /// Write the feature table of the analysed records (FILE.parquet or FILE.csv).
+    #[arg(long, visible_alias = "features", value_name = "FILE")]
+    pub out: Option<PathBuf>,
     /// Test the records against the model's frozen-time frequency trace of the configured
     /// crossing (records must start when the mass enters, as `spanlab simulate` writes them).
     #[arg(long)]
     pub trace: bool,
+    /// Recording outputs (one recording of every analysed record).
+    #[command(flatten)]
+    pub recording: RecordingArgs,
 }

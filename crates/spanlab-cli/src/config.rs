@@ -4,7 +4,9 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, anyhow, bail};
 use serde::{Deserialize, Serialize};
+use spanlab_identify::{AnalysisConfig, IdentifyConfig};
 use spanlab_model::{Beam, MovingMass, Roughness, Scenario, SolverOptions, Station, TimeGrid, Tmd};
+use spanlab_signal::SensorModel;
 
 /// The defaults compiled into the binary: the repository's own `workspace.toml`.
 pub const EMBEDDED_DEFAULTS: &str = include_str!("../../../workspace.toml");
@@ -27,9 +29,238 @@ pub struct WorkspaceConfig {
     pub stations: Vec<Station>,
     /// Solver.
     pub solver: SolverOptions,
+    /// The accelerometer model applied by `sensor` stages and sweeps.
+    pub sensor: SensorModel,
+    /// Spectral-analysis defaults (window, overlap, bands).
+    pub analysis: AnalysisConfig,
+    /// Identification defaults.
+    pub identify: IdentifySettings,
+    /// Recording (Rerun) defaults.
+    pub visual: VisualSettings,
+    /// Data-set locations.
+    pub datasets: DatasetLocations,
+    /// Where outputs go.
+    pub output: OutputSettings,
+}
+
+/// The `[identify]` table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct IdentifySettings {
+    /// The bare span's fundamental in Hz; absent: the model's, for the configured beam.
+    pub f0_hz: Option<f64>,
+    /// Search band as multiples of f_s: [low, high].
+    pub band: [f64; 2],
+    /// Seconds of free vibration at the end of a record for the tail test (0: none).
+    pub tail_s: f64,
+}
+
+impl Default for IdentifySettings {
+    fn default() -> Self {
+        let d = IdentifyConfig::default();
+        Self {
+            f0_hz: None,
+            band: [d.band_low, d.band_high],
+            tail_s: d.tail_s,
+        }
+    }
+}
+
+/// The `[visual]` table: how recordings draw the structure.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct VisualSettings {
+    /// Minimum frames per second of the animated beam.
+    pub min_fps: f64,
+    /// Points along the span of the drawn shape.
+    pub shape_points: usize,
+    /// Deflection exaggeration; 0 picks a round factor automatically.
+    pub exaggeration: f64,
+}
+
+impl Default for VisualSettings {
+    fn default() -> Self {
+        Self {
+            min_fps: 30.0,
+            shape_points: 97,
+            exaggeration: 0.0,
+        }
+    }
+}
+
+/// The `[datasets]` table: where data sets live (relative paths from the working folder).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DatasetLocations {
+    /// The shipped paper-reference data set.
+    pub paper_reference: PathBuf,
+    /// The measured footbridge records (not shipped; CC BY-SA 4.0).
+    pub real: PathBuf,
+}
+
+impl Default for DatasetLocations {
+    fn default() -> Self {
+        Self {
+            paper_reference: PathBuf::from("datasets/paper-reference"),
+            real: PathBuf::from("../shared/datasets/real"),
+        }
+    }
+}
+
+/// The `[output]` table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct OutputSettings {
+    /// Folder pipelines write into (each pipeline in `DIR/NAME/`).
+    pub dir: PathBuf,
+}
+
+impl Default for OutputSettings {
+    fn default() -> Self {
+        Self {
+            dir: PathBuf::from("out"),
+        }
+    }
 }
 
 impl WorkspaceConfig {
+    /// Checks what serde cannot: physical ranges, and a time step fine enough for the
+    /// highest mode kept. Each error names the key and the allowed range.
+    pub fn validate(&self) -> std::result::Result<(), String> {
+        let s = self.scenario();
+        s.validate().map_err(|e| e.to_string())?;
+        let dt = self.time.dt_s;
+        let nyquist = 0.5 / dt;
+        let modes = spanlab_model::beam::Modes::new(&self.beam);
+        let f_top =
+            modes.omega_rad_per_s().last().copied().unwrap_or(0.0) / (2.0 * std::f64::consts::PI);
+        if f_top >= nyquist {
+            return Err(format!(
+                "time.dt_s = {dt} s is too coarse for beam.modes = {}: the highest mode kept \
+                 ({f_top:.1} Hz) must lie below the Nyquist frequency 1/(2 dt_s) = {nyquist:.1} Hz; \
+                 use time.dt_s < {:.3e} s or fewer beam.modes",
+                self.beam.modes,
+                0.5 / f_top
+            ));
+        }
+        for (j, t) in self.tmds.iter().enumerate() {
+            let f = t.frequency_hz.unwrap_or_else(|| {
+                t.stiffness_n_per_m.map_or(0.0, |k| {
+                    (k / t.mass_kg).sqrt() / (2.0 * std::f64::consts::PI)
+                })
+            });
+            if f >= nyquist {
+                return Err(format!(
+                    "tmds.{j} ({}) is tuned to {f:.1} Hz, at or above the Nyquist frequency \
+                     {nyquist:.1} Hz of time.dt_s = {dt} s: use time.dt_s < {:.3e} s",
+                    t.name,
+                    0.5 / f
+                ));
+            }
+        }
+        let sm = &self.sensor;
+        let ratio = 1.0 / (dt * sm.sample_rate_hz);
+        if !(sm.sample_rate_hz.is_finite() && sm.sample_rate_hz > 0.0)
+            || (ratio - ratio.round()).abs() > 1e-6
+            || ratio.round() < 1.0
+        {
+            return Err(format!(
+                "sensor.sample_rate_hz = {}: must divide the simulation rate 1/time.dt_s = {} Hz \
+                 (e.g. {} or {} Hz)",
+                sm.sample_rate_hz,
+                1.0 / dt,
+                1.0 / dt,
+                0.5 / dt
+            ));
+        }
+        if !(sm.noise_density_g_per_sqrt_hz.is_finite() && sm.noise_density_g_per_sqrt_hz >= 0.0) {
+            return Err(format!(
+                "sensor.noise_density_g_per_sqrt_hz = {}: must be ≥ 0 (0: no noise)",
+                sm.noise_density_g_per_sqrt_hz
+            ));
+        }
+        if !(sm.range_g.is_finite() && sm.range_g > 0.0) || sm.resolution_bits > 32 {
+            return Err(format!(
+                "sensor.range_g = {} / sensor.resolution_bits = {}: the range must be > 0 g and \
+                 the resolution 0 (none) to 32 bits",
+                sm.range_g, sm.resolution_bits
+            ));
+        }
+        self.analysis.validate()?;
+        let [lo, hi] = self.identify.band;
+        if !(lo.is_finite() && hi.is_finite() && 0.0 < lo && lo < 1.0 && 1.0 < hi) {
+            return Err(format!(
+                "identify.band = [{lo}, {hi}]: must bracket f_s, as 0 < low < 1 < high (multiples of f_s)"
+            ));
+        }
+        if let Some(f) = self.identify.f0_hz
+            && !(f.is_finite() && f > 0.0)
+        {
+            return Err(format!(
+                "identify.f0_hz = {f}: must be a positive number of Hz, or absent"
+            ));
+        }
+        if !(self.identify.tail_s.is_finite() && self.identify.tail_s >= 0.0) {
+            return Err(format!(
+                "identify.tail_s = {}: must be ≥ 0 s (0 turns the tail test off)",
+                self.identify.tail_s
+            ));
+        }
+        let v = &self.visual;
+        if !(v.min_fps.is_finite() && v.min_fps > 0.0 && v.min_fps <= 1000.0) {
+            return Err(format!(
+                "visual.min_fps = {}: must lie in (0, 1000]",
+                v.min_fps
+            ));
+        }
+        if v.shape_points < 3 || v.shape_points > 10_000 {
+            return Err(format!(
+                "visual.shape_points = {}: must lie in [3, 10000]",
+                v.shape_points
+            ));
+        }
+        if !(v.exaggeration.is_finite() && v.exaggeration >= 0.0) {
+            return Err(format!(
+                "visual.exaggeration = {}: must be ≥ 0 (0: automatic)",
+                v.exaggeration
+            ));
+        }
+        if self.output.dir.as_os_str().is_empty() {
+            return Err("output.dir is empty: give a folder, e.g. \"out\"".into());
+        }
+        Ok(())
+    }
+
+    /// The bare span's fundamental in Hz: `identify.f0_hz`, else the model's.
+    pub fn f0_hz(&self) -> Result<f64> {
+        match self.identify.f0_hz {
+            Some(f) => Ok(f),
+            None => {
+                Ok(spanlab_model::frozen_modes(&self.scenario(), None, false)?.frequencies_hz[0])
+            }
+        }
+    }
+
+    /// Identification settings with the configured band and tail.
+    pub fn identify_config(&self) -> Result<IdentifyConfig> {
+        Ok(IdentifyConfig {
+            f0_hz: self.f0_hz()?,
+            band_low: self.identify.band[0],
+            band_high: self.identify.band[1],
+            tail_s: self.identify.tail_s,
+            ..IdentifyConfig::default()
+        })
+    }
+
+    /// The 3D scene settings of recordings.
+    pub fn scene_options(&self) -> spanlab_rerun::SceneOptions {
+        spanlab_rerun::SceneOptions {
+            min_fps: self.visual.min_fps,
+            shape_points: self.visual.shape_points,
+            exaggeration: (self.visual.exaggeration > 0.0).then_some(self.visual.exaggeration),
+        }
+    }
+
     /// The model scenario part.
     pub fn scenario(&self) -> Scenario {
         Scenario {
@@ -93,12 +324,41 @@ pub fn load(config: Option<&Path>, sets: &[String]) -> Result<(WorkspaceConfig, 
     for s in sets {
         apply_set(&mut value, s).with_context(|| format!("in --set {s}"))?;
     }
-    let cfg: WorkspaceConfig = WorkspaceConfig::deserialize(value)
-        .map_err(|e| anyhow!("{source}: {}", e.message().trim_end()))?;
-    cfg.scenario()
-        .validate()
-        .map_err(|e| anyhow!("{source}: {e}"))?;
+    let cfg = from_value(value).map_err(|e| anyhow!("{source}: {e}"))?;
+    cfg.validate().map_err(|e| anyhow!("{source}: {e}"))?;
     Ok((cfg, source))
+}
+
+/// Applies `--set`-style overrides to an already loaded configuration and validates it.
+pub fn load_with(cfg: WorkspaceConfig, sets: &[String]) -> Result<(WorkspaceConfig, Source)> {
+    let mut value =
+        toml::Value::try_from(&cfg).map_err(|e| anyhow!("re-encoding the configuration: {e}"))?;
+    for s in sets {
+        apply_set(&mut value, s).with_context(|| format!("in set = \"{s}\""))?;
+    }
+    let cfg = from_value(value).map_err(|e| anyhow!("{e}"))?;
+    cfg.validate().map_err(|e| anyhow!("{e}"))?;
+    Ok((cfg, Source::Embedded))
+}
+
+/// Deserialises a configuration, naming the key of the first error (`beam.length_m`) and
+/// reminding that keys carry their unit.
+pub fn from_value(value: toml::Value) -> std::result::Result<WorkspaceConfig, String> {
+    serde_path_to_error::deserialize::<_, WorkspaceConfig>(value).map_err(|e| {
+        let path = e.path().to_string();
+        let msg = e.inner().message().trim_end().to_string();
+        let hint = if msg.starts_with("invalid type") {
+            " (keys carry their unit: _m metres, _kg, _hz, _s, _pa, _n_per_m, _m_per_s; give a bare \
+             number in that unit)"
+        } else {
+            ""
+        };
+        if path == "." || path.is_empty() {
+            format!("{msg}{hint}")
+        } else {
+            format!("key `{path}`: {msg}{hint}")
+        }
+    })
 }
 
 /// Parses a `--set` value as TOML (number, boolean, array, quoted string), else as a bare string.
@@ -186,7 +446,7 @@ mod tests {
         apply_set(&mut v, "moving_mass.mass_kg=18").expect("set");
         apply_set(&mut v, "tmds.0.position_m=3.1").expect("set");
         apply_set(&mut v, "tmds.0.frequency_hz=10.0").expect("set");
-        let cfg = WorkspaceConfig::deserialize(v).expect("valid");
+        let cfg = from_value(v).expect("valid");
         assert_eq!(cfg.moving_mass.mass_kg, 18.0);
         assert_eq!(cfg.tmds[0].position_m, 3.1);
         assert_eq!(cfg.tmds[0].frequency_hz, Some(10.0));
@@ -218,7 +478,63 @@ mod tests {
     fn unknown_keys_are_named() {
         let mut v = root();
         apply_set(&mut v, "beam.lenght_m=3").expect("set inserts");
-        let e = WorkspaceConfig::deserialize(v).expect_err("unknown key");
-        assert!(e.to_string().contains("lenght_m"), "{e}");
+        let e = from_value(v).expect_err("unknown key");
+        assert!(e.contains("lenght_m") && e.contains("key `beam"), "{e}");
+    }
+
+    fn with(sets: &[&str]) -> std::result::Result<WorkspaceConfig, String> {
+        let mut v = root();
+        for s in sets {
+            apply_set(&mut v, s).expect("set");
+        }
+        let cfg = from_value(v)?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    #[test]
+    fn the_embedded_configuration_is_valid() {
+        with(&[]).expect("valid");
+    }
+
+    #[test]
+    fn wrong_types_name_the_key_and_the_unit_rule() {
+        let e = with(&["beam.length_m=\"5.83 m\""]).expect_err("string");
+        assert!(
+            e.contains("key `beam.length_m`") && e.contains("_m metres"),
+            "{e}"
+        );
+        let e = with(&["analysis.nonsense=1"]).expect_err("unknown");
+        assert!(e.contains("nonsense"), "{e}");
+    }
+
+    #[test]
+    fn a_time_step_too_coarse_for_the_modes_kept_is_refused() {
+        // Mode 3 of the span is at 9 × 9.8 = 88 Hz, above the 64 Hz Nyquist of 1/128 s.
+        let e = with(&["beam.modes=3"]).expect_err("too coarse");
+        assert!(
+            e.contains("time.dt_s") && e.contains("beam.modes = 3") && e.contains("88."),
+            "{e}"
+        );
+        with(&[
+            "beam.modes=3",
+            "time.dt_s=0.001953125",
+            "sensor.sample_rate_hz=128",
+        ])
+        .expect("fine");
+    }
+
+    #[test]
+    fn impossible_values_are_refused_with_the_range() {
+        let e = with(&["tmds.0.mass_kg=-1"]).expect_err("negative mass");
+        assert!(e.contains("mass_kg"), "{e}");
+        let e = with(&["tmds.0.position_m=7"]).expect_err("outside");
+        assert!(e.contains("position_m"), "{e}");
+        let e = with(&["sensor.sample_rate_hz=100"]).expect_err("not a divisor");
+        assert!(e.contains("sensor.sample_rate_hz"), "{e}");
+        let e = with(&["identify.band=[1.2, 2.0]"]).expect_err("band");
+        assert!(e.contains("identify.band"), "{e}");
+        let e = with(&["visual.shape_points=1"]).expect_err("points");
+        assert!(e.contains("visual.shape_points"), "{e}");
     }
 }

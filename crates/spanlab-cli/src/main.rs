@@ -36,6 +36,8 @@ fn main() -> std::process::ExitCode {
             Command::Features(a) => commands::features::run(&ctx, a),
             Command::Sweep(a) => commands::sweep::run(&ctx, a),
             Command::Dataset(a) => commands::dataset::run(&ctx, a),
+            Command::Run(a) => commands::pipeline::run(&ctx, a),
+            Command::Validate(a) => commands::validate::run(&ctx, a),
         }
     })();
     match result {

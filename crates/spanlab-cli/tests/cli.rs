@@ -155,19 +155,32 @@ fn bad_input_is_an_error_naming_the_key_and_leaves_no_file() {
         "beam.modes=8",
     ]);
     assert_eq!(r.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&r.stderr).contains("--solver zoh"));
+    let e = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        e.contains("too coarse for beam.modes = 8") && e.contains("Nyquist"),
+        "{e}"
+    );
 }
 
 #[test]
 fn usage_errors_exit_with_status_2() {
     assert_eq!(spanlab(&["eigen", "--bogus"]).status.code(), Some(2));
-    assert_eq!(spanlab(&["simulate"]).status.code(), Some(2));
+    assert_eq!(
+        spanlab(&["simulate", "--solver", "nope"]).status.code(),
+        Some(2)
+    );
+    assert_eq!(spanlab(&["run"]).status.code(), Some(2));
 }
 
 #[test]
 fn a_config_file_is_read_and_validated() {
     let cfg = scratch("light.toml");
-    std::fs::write(&cfg, "[moving_mass]\nmass_kg = 18.0\n[beam]\nmodes = 3\n").expect("write");
+    // Three modes (mode 3 at 88 Hz) need a step finer than the 1/128 s default.
+    std::fs::write(
+        &cfg,
+        "[moving_mass]\nmass_kg = 18.0\n[beam]\nmodes = 3\n[time]\ndt_s = 0.001953125\n",
+    )
+    .expect("write");
     let v = json(&["--config", cfg.to_str().expect("utf8"), "eigen", "--json"]);
     // A config that omits [[tmds]] has none; three modes are kept.
     assert_eq!(floats(&v["with_tmd"]["frequencies_hz"]).len(), 3);

@@ -12,6 +12,7 @@ mod error;
 pub mod features;
 mod lvm;
 pub mod manifest;
+mod parquet_check;
 mod record;
 pub mod sweep;
 pub mod table;

@@ -165,17 +165,25 @@ pub fn read_table(path: &Path) -> Result<DataFrame, DataError> {
     };
     let file = std::fs::File::open(path).map_err(|e| fail(format!("cannot open ({e})")))?;
     match path.extension().and_then(|e| e.to_str()) {
-        // polars-parquet 0.55 panics on some corrupted metadata (found by the fuzz tests):
-        // contain it and report a corrupt file instead.
-        Some("parquet") => std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            ParquetReader::new(file).finish()
-        }))
-        .map_err(|_| {
-            fail(
-                "the Parquet file is corrupt (its metadata cannot be decoded): re-export it".into(),
-            )
-        })?
-        .map_err(|e| fail(e.to_string())),
+        // polars-parquet 0.55 panics on some corrupted metadata and can abort the process
+        // on corrupted page headers (found by the fuzz tests): check the file's structure
+        // first, contain any panic, and report a corrupt file instead.
+        Some("parquet") => {
+            let bytes = std::fs::read(path).map_err(|e| fail(format!("cannot read ({e})")))?;
+            crate::parquet_check::check(&bytes)
+                .map_err(|e| fail(format!("the Parquet file is corrupt: {e}; re-export it")))?;
+            drop(file);
+            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                ParquetReader::new(std::io::Cursor::new(bytes)).finish()
+            }))
+            .map_err(|_| {
+                fail(
+                    "the Parquet file is corrupt (its metadata cannot be decoded): re-export it"
+                        .into(),
+                )
+            })?
+            .map_err(|e| fail(e.to_string()))
+        }
         Some("csv") => CsvReader::new(file)
             .finish()
             .map_err(|e| fail(e.to_string())),

@@ -304,6 +304,30 @@ mod parquet_mutations {
         std::fs::read(&p).expect("bytes")
     }
 
+    /// Corruptions that made polars-parquet 0.55 abort the process (a 2⁶¹-byte allocation
+    /// from a negative page value count) before the pre-flight check: now errors.
+    #[test]
+    fn corrupted_page_headers_are_errors_not_aborts() {
+        let cases: [(usize, &[(usize, u8)]); 3] = [
+            (2183, &[(243, 102), (150, 35)]),
+            (3573, &[(12, 37), (71, 140), (409, 51)]),
+            (3910, &[(150, 113), (311, 26)]),
+        ];
+        for (cut, edits) in cases {
+            let mut v = valid_parquet();
+            for &(i, b) in edits {
+                let n = v.len();
+                v[i % n] = b;
+            }
+            v.truncate(cut.min(v.len()));
+            let p = super::write("abort.parquet", &v);
+            let e = read_record(&p, &ReadOptions::default()).expect_err("corrupt");
+            assert!(e.to_string().contains("abort.parquet"), "{e}");
+        }
+        let p = super::write("fine.parquet", &valid_parquet());
+        read_record(&p, &ReadOptions::default()).expect("a valid file still reads");
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(500))]
 

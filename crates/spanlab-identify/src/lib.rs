@@ -14,9 +14,11 @@
 //! f₋ f₊ = f_s f_t and f₋² + f₊² = f_s² + (1 + μ_m) f_t², which give the TMD's frequency
 //! f_t = f₋ f₊ / f_s and its modal mass ratio μ_m = (f₋² + f₊² − f_s²)/f_t² − 1.
 
+mod analysis;
 mod detect;
 mod trace;
 
+pub use analysis::{AnalysisConfig, ChannelAnalysis};
 pub use detect::{
     ChannelResult, IdentifyConfig, IdentifyError, RecordResult, Split, identify_channel,
     identify_record, invert_split,

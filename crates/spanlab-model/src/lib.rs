@@ -29,6 +29,7 @@ pub mod roughness;
 pub mod scenario;
 pub mod solver;
 pub mod system;
+pub mod validation;
 
 pub use design::{DesignMethod, DesignRow, design_table};
 pub use eigen::{FrozenModes, frequency_trace, frozen_modes};

@@ -85,7 +85,61 @@ pub fn run(ctx: &Context, a: &AnalyzeArgs) -> Result<()> {
             .with_context(|| format!("modal summary of {}", file.display()))?;
         records.push((file.clone(), rec_fs, result, modal));
     }
-    if let Some(path) = &a.features {
+    let sinks = super::record::sinks(&a.recording);
+    let recorded = if sinks.is_empty() {
+        None
+    } else {
+        let analyses: Vec<Vec<spanlab_identify::ChannelAnalysis>> = inputs
+            .iter()
+            .map(|inp| {
+                inp.channels
+                    .iter()
+                    .map(|(n, x)| {
+                        spanlab_identify::ChannelAnalysis::compute(
+                            n,
+                            x,
+                            inp.fs_hz,
+                            &ctx.cfg.analysis,
+                        )
+                    })
+                    .collect::<Result<Vec<_>, _>>()
+                    .with_context(|| format!("spectra of {}", inp.path.display()))
+            })
+            .collect::<Result<_>>()?;
+        let tracks = trace
+            .as_ref()
+            .map(|t| spanlab_rerun::model_tracks(t, !ctx.cfg.tmds.is_empty()))
+            .unwrap_or_default();
+        let name = if inputs.len() == 1 {
+            format!("analyze: {}", inputs[0].path.display())
+        } else {
+            format!("analyze: {} records", inputs.len())
+        };
+        super::record::record(ctx, &sinks, &name, |rec| {
+            let mut layouts = Vec::new();
+            for (i, (inp, chans)) in inputs.iter().zip(&analyses).enumerate() {
+                let prefix = if inputs.len() == 1 {
+                    String::new()
+                } else {
+                    format!("/records/{}", inp.id)
+                };
+                let d = spanlab_rerun::RunData {
+                    prefix,
+                    title: inp.path.display().to_string(),
+                    simulation: None,
+                    channels: chans,
+                    legends: chans.iter().map(|c| c.name.clone()).collect(),
+                    band_hz: ctx.cfg.analysis.band_hz(inp.fs_hz),
+                    model: tracks.clone(),
+                    identification: Some((f0, &records[i].2)),
+                    scene: ctx.cfg.scene_options(),
+                };
+                layouts.push(spanlab_rerun::log_run(rec, &d)?.0);
+            }
+            Ok(spanlab_rerun::Layout::Runs(layouts))
+        })?
+    };
+    if let Some(path) = &a.out {
         let rows = super::features::rows(&inputs, &cfg, None)?;
         super::features::write(&rows, path)?;
         ctx.log.info(format!(
@@ -116,7 +170,10 @@ pub fn run(ctx: &Context, a: &AnalyzeArgs) -> Result<()> {
                 })
             })
             .collect();
-        return print_json(&json!({ "records": out }));
+        print_json(
+            &json!({ "records": out, "recording": super::record::finished_json(&recorded) }),
+        )?;
+        return super::record::check_streamed(&recorded);
     }
     for (file, fs, r, modal) in &records {
         println!(
@@ -161,5 +218,5 @@ pub fn run(ctx: &Context, a: &AnalyzeArgs) -> Result<()> {
             );
         }
     }
-    Ok(())
+    super::record::check_streamed(&recorded)
 }

@@ -32,24 +32,20 @@ pub fn f0_hz(ctx: &Context, a: &RecordArgs) -> Result<f64> {
         Some(f) => {
             bail!("--f0-hz {f}: give the bare span's fundamental as a positive number of Hz")
         }
-        None => {
-            Ok(spanlab_model::frozen_modes(&ctx.cfg.scenario(), None, false)?.frequencies_hz[0])
-        }
+        None => ctx.cfg.f0_hz(),
     }
 }
 
 /// Identification settings from the flags.
 pub fn identify_config(ctx: &Context, a: &RecordArgs) -> Result<IdentifyConfig> {
-    if !(a.tail_s.is_finite() && a.tail_s >= 0.0) {
-        bail!(
-            "--tail-s {}: give a non-negative number of seconds",
-            a.tail_s
-        );
+    let tail_s = a.tail_s.unwrap_or(ctx.cfg.identify.tail_s);
+    if !(tail_s.is_finite() && tail_s >= 0.0) {
+        bail!("--tail-s {tail_s}: give a non-negative number of seconds");
     }
     Ok(IdentifyConfig {
         f0_hz: f0_hz(ctx, a)?,
-        tail_s: a.tail_s,
-        ..IdentifyConfig::default()
+        tail_s,
+        ..ctx.cfg.identify_config()?
     })
 }
 

@@ -6,8 +6,11 @@ pub mod design;
 pub mod eigen;
 pub mod features;
 pub mod inputs;
+pub mod pipeline;
+pub mod record;
 pub mod simulate;
 pub mod sweep;
+pub mod validate;
 
 use crate::config::WorkspaceConfig;
 use crate::output::Log;

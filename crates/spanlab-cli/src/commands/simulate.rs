@@ -49,22 +49,74 @@ pub fn run(ctx: &Context, a: &SimulateArgs) -> Result<()> {
         t0.elapsed().as_secs_f64() * 1e3
     ));
     let channels = r.acceleration_channels();
-    write_atomic(&a.out, |w| {
+    if let Some(out) = &a.out {
+        write_csv(out, &r, &channels)?;
+        ctx.log.info(format!("wrote {}", out.display()));
+    }
+    let sinks = super::record::sinks(&a.recording);
+    let recorded = if sinks.is_empty() {
+        None
+    } else {
+        let analysed = super::record::analyse_simulation(ctx, &s, &r)?;
+        let tmd = match a.tmd {
+            TmdChoice::Configured if s.tmds.is_empty() => "no TMD",
+            TmdChoice::Configured => "as-built TMD",
+            TmdChoice::None => "no TMD",
+            TmdChoice::DenHartog => "Den Hartog TMD",
+        };
+        let title = format!(
+            "{} kg at {} m/s, {tmd}",
+            s.moving_mass.mass_kg, s.moving_mass.speed_m_per_s
+        );
+        super::record::record(ctx, &sinks, &format!("simulate: {title}"), |rec| {
+            let d = super::record::simulation_run_data(
+                ctx,
+                String::new(),
+                title.clone(),
+                &s,
+                &r,
+                &analysed,
+            );
+            let (layout, _) = spanlab_rerun::log_run(rec, &d)?;
+            Ok(spanlab_rerun::Layout::Runs(vec![layout]))
+        })?
+    };
+    let outcome = report(ctx, a, &s, &r, &opts, &recorded);
+    outcome.and(super::record::check_streamed(&recorded))
+}
+
+/// Writes the channels as CSV through a temporary.
+fn write_csv(
+    out: &std::path::Path,
+    r: &spanlab_model::Response,
+    channels: &[(String, &[f64])],
+) -> Result<()> {
+    write_atomic(out, |w| {
         write!(w, "time_s")?;
-        for (name, _) in &channels {
+        for (name, _) in channels {
             write!(w, ",{name}")?;
         }
         writeln!(w)?;
         for (k, t) in r.time_s.iter().enumerate() {
             write!(w, "{t}")?;
-            for (_, data) in &channels {
+            for (_, data) in channels {
                 write!(w, ",{}", data[k])?;
             }
             writeln!(w)?;
         }
         Ok(())
-    })?;
-    ctx.log.info(format!("wrote {}", a.out.display()));
+    })
+}
+
+/// Prints the summary (a table, or JSON with --json).
+fn report(
+    ctx: &Context,
+    a: &SimulateArgs,
+    s: &Scenario,
+    r: &spanlab_model::Response,
+    opts: &spanlab_model::SolverOptions,
+    recorded: &Option<spanlab_rerun::Finished>,
+) -> Result<()> {
     if ctx.json {
         let stations: Vec<_> = r
             .stations
@@ -96,6 +148,7 @@ pub fn run(ctx: &Context, a: &SimulateArgs) -> Result<()> {
             .collect();
         return print_json(&json!({
             "out": a.out,
+            "recording": super::record::finished_json(recorded),
             "solver": opts.method,
             "samples": r.time_s.len(),
             "dt_s": s.time.dt_s,

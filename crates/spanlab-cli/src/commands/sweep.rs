@@ -32,6 +32,12 @@ fn parse_shard(s: &str) -> Result<(usize, usize)> {
 
 /// Runs the command.
 pub fn run(ctx: &Context, a: &SweepArgs) -> Result<()> {
+    run_summary(ctx, a).map(|_| ())
+}
+
+/// Runs the sweep and returns its deterministic summary (counts, detection against the
+/// labels, the feature file).
+pub fn run_summary(ctx: &Context, a: &SweepArgs) -> Result<serde_json::Value> {
     let mut cfg: SweepConfig = match &a.spec {
         Some(p) => {
             let text = std::fs::read_to_string(p)
@@ -99,8 +105,34 @@ pub fn run(ctx: &Context, a: &SweepArgs) -> Result<()> {
         mine.len() as f64 / secs,
         part.display()
     ));
+    let points: Vec<spanlab_rerun::SweepPoint> = rows
+        .iter()
+        .map(|r| spanlab_rerun::SweepPoint {
+            case: r
+                .record
+                .rsplit('-')
+                .next()
+                .and_then(|s| s.parse().ok())
+                .unwrap_or(-1),
+            tmd_present: r.labels.tmd_present,
+            tmd_detected: r.tmd_detected,
+            score: r.split_score,
+            f_low_hz: r.f_low_hz,
+            f_high_hz: r.f_high_hz,
+        })
+        .collect();
+    let recorded = super::record::record(
+        ctx,
+        &super::record::sinks(&a.recording),
+        &format!("sweep: {} scenarios, seed {}", mine.len(), cfg.seed),
+        |rec| {
+            spanlab_rerun::log_sweep_summary(rec, &points)?;
+            Ok(spanlab_rerun::Layout::Sweep)
+        },
+    )?;
     if ctx.json {
         print_json(&serde_json::json!({
+            "recording": super::record::finished_json(&recorded),
             "scenarios": mine.len(),
             "rows": rows.len(),
             "shard": shard,
@@ -111,5 +143,20 @@ pub fn run(ctx: &Context, a: &SweepArgs) -> Result<()> {
             "records": a.records.then(|| a.out.join("records")),
         }))?;
     }
-    Ok(())
+    super::record::check_streamed(&recorded)?;
+    let c = spanlab_rerun::Confusion::of(&points);
+    Ok(serde_json::json!({
+        "scenarios": mine.len(),
+        "rows": rows.len(),
+        "seed": cfg.seed,
+        "shard": shard,
+        "shards": shards,
+        "detection": {
+            "true_positive": c.true_positive,
+            "false_positive": c.false_positive,
+            "false_negative": c.false_negative,
+            "true_negative": c.true_negative,
+            "accuracy": c.accuracy(),
+        },
+    }))
 }

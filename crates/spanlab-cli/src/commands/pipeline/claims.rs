@@ -1,0 +1,259 @@
+//! The report stage's comparison tables: spanlab's results beside the paper's statements,
+//! or a modal summary of measured records.
+
+use anyhow::{Result, anyhow};
+use serde_json::{Value, json};
+use spanlab_model::validation::rel_acc_diff;
+use spanlab_model::{SolverKind, SolverOptions, simulate};
+use spanlab_signal::{free_decay_damping, fundamental_hz};
+
+use super::Run;
+use super::spec::{Claims, ReportStage};
+use crate::commands::Context;
+
+fn role<'a>(runs: &'a [Run], st: &ReportStage, key: &str) -> Result<&'a Run> {
+    let id = st.roles.get(key).ok_or_else(|| {
+        anyhow!("report stage: roles.{key} is missing: name the run that plays it")
+    })?;
+    runs.iter()
+        .find(|r| &r.id == id)
+        .ok_or_else(|| anyhow!("report stage: roles.{key} = `{id}` is not a run"))
+}
+
+/// Largest PSD value (and its frequency) of a run's channel within [lo, hi] Hz.
+fn psd_peak(r: &Run, channel: &str, lo: f64, hi: f64) -> Result<(f64, f64)> {
+    let c = r.channel(channel)?;
+    Ok(c.psd
+        .freqs_hz
+        .iter()
+        .zip(&c.psd.values)
+        .filter(|(f, _)| **f >= lo && **f <= hi)
+        .fold(
+            (f64::NAN, 0.0),
+            |m, (f, v)| if *v > m.1 { (*f, *v) } else { m },
+        ))
+}
+
+fn row(claim: &str, paper: &str, spanlab: String, verdict: &str) -> Value {
+    json!({"claim": claim, "paper": paper, "spanlab": spanlab, "agrees": verdict})
+}
+
+fn yes(b: bool) -> &'static str {
+    if b { "yes" } else { "no" }
+}
+
+/// The paper's statements measured on the runs playing `bare`, `as_built` and `den_hartog`.
+fn paper(ctx: &Context, runs: &[Run], st: &ReportStage) -> Result<Value> {
+    let bare = role(runs, st, "bare")?;
+    let built = role(runs, st, "as_built")?;
+    let dh = role(runs, st, "den_hartog")?;
+    let ch = bare
+        .beam_channels
+        .first()
+        .ok_or_else(|| anyhow!("report stage: run `{}` has no beam channel", bare.id))?
+        .clone();
+    let f0 = bare.f0_hz;
+    let mut rows = Vec::new();
+
+    // 1. The split.
+    let split = built
+        .identification
+        .as_ref()
+        .and_then(|i| i.channels.iter().find(|c| c.name == ch))
+        .map(|c| (c.split.f_low_hz, c.split.f_high_hz));
+    let frozen = spanlab_model::frozen_modes(
+        &built
+            .sim
+            .as_ref()
+            .ok_or_else(|| anyhow!("as_built must be simulated"))?
+            .0,
+        None,
+        true,
+    )?;
+    let (lo, hi) = split.unwrap_or((None, None));
+    let ok =
+        matches!((lo, hi), (Some(a), Some(b)) if (a - 7.0).abs() < 1.0 && (b - 14.0).abs() < 1.5);
+    rows.push(row(
+        "the TMD splits the 9.8 Hz fundamental",
+        "into about 7 and 14 Hz",
+        format!(
+            "{} and {} Hz in the PSD at {ch} (frozen modes {:.2} and {:.2} Hz)",
+            lo.map_or("–".into(), |v| format!("{v:.2}")),
+            hi.map_or("–".into(), |v| format!("{v:.2}")),
+            frozen.frequencies_hz[0],
+            frozen.frequencies_hz[1]
+        ),
+        yes(ok),
+    ));
+    // 2. No TMD: one peak at f_s.
+    let (fb, _) = psd_peak(bare, &ch, 0.5 * f0, 2.2 * f0)?;
+    let bare_split = bare.identification.as_ref().is_some_and(|i| i.tmd_present);
+    rows.push(row(
+        "without a TMD the fundamental stays",
+        "one peak near 9.8 Hz",
+        format!(
+            "PSD peak at {fb:.2} Hz; split detected: {}",
+            yes(bare_split)
+        ),
+        yes((fb - f0).abs() < 0.6 && !bare_split),
+    ));
+    // 3. The optimal TMD flattens the first peak.
+    let level = |r: &Run| psd_peak(r, &ch, 0.5 * f0, 2.2 * f0).map(|p| 10.0 * p.1.log10());
+    let (lb, la, ld) = (level(bare)?, level(built)?, level(dh)?);
+    rows.push(row(
+        "an optimal (Den Hartog) TMD makes the first peak vanish",
+        "no distinct first-mode peak left",
+        format!(
+            "largest first-mode PSD peak {:+.1} dB as built, {:+.1} dB Den Hartog, vs no TMD",
+            la - lb,
+            ld - lb
+        ),
+        yes(ld < la && ld < lb - 6.0),
+    ));
+    // 4. The second mode is untouched.
+    let (f2b, _) = psd_peak(bare, &ch, 30.0, 48.0)?;
+    let (f2a, _) = psd_peak(built, &ch, 30.0, 48.0)?;
+    rows.push(row(
+        "the 39 Hz mode is untouched by the TMD",
+        "39 Hz with and without",
+        format!("{f2b:.2} Hz without, {f2a:.2} Hz with the TMD"),
+        yes((f2a - f2b).abs() < 0.5),
+    ));
+    // 5. Energy absorbed.
+    let absorbed = |r: &Run| {
+        r.sim
+            .as_ref()
+            .and_then(|(_, resp)| resp.tmds.first())
+            .and_then(|t| t.energy_flow_j.last())
+            .map(|e| -e)
+            .unwrap_or(f64::NAN)
+    };
+    let (ea, ed) = (absorbed(built), absorbed(dh));
+    rows.push(row(
+        "the TMD absorbs energy; the optimal one more",
+        "energy flow into the TMD",
+        format!(
+            "absorbed over the record: {:.2} µJ as built, {:.2} µJ Den Hartog",
+            1e6 * ea,
+            1e6 * ed
+        ),
+        yes(ea > 0.0 && ed > ea),
+    ));
+    // 6. The paper's scheme.
+    let (s, _) = built
+        .sim
+        .as_ref()
+        .ok_or_else(|| anyhow!("as_built must be simulated"))?;
+    let err_at = |factor: f64| -> Result<f64> {
+        let mut fine = s.clone();
+        fine.time.dt_s = s.time.dt_s / factor;
+        let z = simulate(
+            &fine,
+            &SolverOptions {
+                method: SolverKind::Zoh,
+                ..ctx.cfg.solver.clone()
+            },
+        )?;
+        let c = simulate(&fine, &SolverOptions::with_substeps(4))?;
+        Ok(rel_acc_diff(&c, &z))
+    };
+    let (e1, e2, e4) = (err_at(1.0)?, err_at(2.0)?, err_at(4.0)?);
+    rows.push(row(
+        "the paper's frozen-time scheme (Algorithm A1) at dt = 1/128 s",
+        "used as the solution",
+        format!(
+            "accelerations {:.0} % of their peak off the converged solution; halving dt divides the error by {:.2}, then {:.2}: first order",
+            100.0 * e1,
+            e1 / e2,
+            e2 / e4
+        ),
+        "finding",
+    ));
+    Ok(Value::Array(rows))
+}
+
+/// Fundamental, free-decay damping and ridges of each measured channel.
+fn modal(runs: &[Run]) -> Result<Value> {
+    let mut rows = Vec::new();
+    for r in runs {
+        for c in r.analysis.as_deref().unwrap_or(&[]) {
+            let f_max = (0.4 * c.fs_hz).min(100.0);
+            let f1 = fundamental_hz(&c.samples, c.fs_hz, 1.0, f_max, 10.0)?;
+            let decay = match f1 {
+                Some(f) => free_decay_damping(&c.samples, c.fs_hz, f, 0.1)?,
+                None => None,
+            };
+            rows.push(json!({
+                "run": r.id,
+                "channel": c.name,
+                "fs_hz": c.fs_hz,
+                "fundamental_hz": f1,
+                "damping_ratio": decay.as_ref().map(|d| d.damping_ratio),
+                "fit_r2": decay.as_ref().map(|d| d.r_squared),
+                "ridges": c.ridges.iter().map(|rg| {
+                    let (lo, hi) = rg.freqs_hz.iter().fold((f64::INFINITY, 0.0f64), |m, f| (m.0.min(*f), m.1.max(*f)));
+                    json!({"start_s": rg.start_s(), "end_s": rg.end_s(), "f_min_hz": lo, "f_max_hz": hi})
+                }).collect::<Vec<_>>(),
+            }));
+        }
+    }
+    Ok(Value::Array(rows))
+}
+
+/// The report's table.
+pub fn table(ctx: &Context, runs: &[Run], st: &ReportStage) -> Result<Value> {
+    match st.claims {
+        Claims::Paper => paper(ctx, runs, st),
+        Claims::Modal => modal(runs),
+        Claims::None => Ok(Value::Array(Vec::new())),
+    }
+}
+
+/// Prints the table on stdout.
+pub fn print(table: &Value) {
+    let Some(rows) = table.as_array() else { return };
+    for r in rows {
+        if r.get("claim").is_some() {
+            println!(
+                "[{}] {}\n      paper:   {}\n      spanlab: {}",
+                r["agrees"].as_str().unwrap_or(""),
+                r["claim"].as_str().unwrap_or(""),
+                r["paper"].as_str().unwrap_or(""),
+                r["spanlab"].as_str().unwrap_or("")
+            );
+        } else {
+            let f = |k: &str, scale: f64, unit: &str| {
+                r[k].as_f64()
+                    .map_or("–".to_string(), |v| format!("{:.2}{unit}", v * scale))
+            };
+            let ridges: Vec<String> = r["ridges"]
+                .as_array()
+                .map(|a| {
+                    a.iter()
+                        .map(|g| {
+                            format!(
+                                "{:.1}→{:.1} Hz over {:.0}–{:.0} s",
+                                g["f_min_hz"].as_f64().unwrap_or(f64::NAN),
+                                g["f_max_hz"].as_f64().unwrap_or(f64::NAN),
+                                g["start_s"].as_f64().unwrap_or(f64::NAN),
+                                g["end_s"].as_f64().unwrap_or(f64::NAN)
+                            )
+                        })
+                        .collect()
+                })
+                .unwrap_or_default();
+            println!(
+                "{:<10} {:<16} fundamental {:>9}  free-decay damping {:>7}  ridges: {}",
+                r["run"].as_str().unwrap_or(""),
+                r["channel"].as_str().unwrap_or(""),
+                f("fundamental_hz", 1.0, " Hz"),
+                f("damping_ratio", 100.0, " %"),
+                if ridges.is_empty() {
+                    "–".into()
+                } else {
+                    ridges.join("; ")
+                }
+            );
+        }
+    }
+}

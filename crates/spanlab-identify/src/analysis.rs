@@ -1,0 +1,216 @@
+//! Per-channel spectral analysis shared by the recordings, the figures and the pipelines:
+//! the PSD, the STFT spectrogram and its ridges of one acceleration channel.
+
+use serde::{Deserialize, Serialize};
+use spanlab_signal::{
+    Average, Detrend, Length, PeakOptions, Ridge, RidgeOptions, SignalError, Spectrogram,
+    SpectrogramConfig, Spectrum, Stft, WelchConfig, Window, track_ridges, welch,
+};
+
+/// Spectral-analysis settings (the `[analysis]` table of `workspace.toml`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AnalysisConfig {
+    /// STFT window length in seconds (frequency resolution 1/window_s).
+    pub window_s: f64,
+    /// Overlap of consecutive STFT windows in seconds (< window_s).
+    pub overlap_s: f64,
+    /// Welch segment length of the PSD in seconds (records shorter than two segments use
+    /// half their length).
+    pub psd_segment_s: f64,
+    /// Lower edge of the band shown and searched for ridges, in Hz.
+    pub f_min_hz: f64,
+    /// Upper edge of that band in Hz (clipped to 0.45 of the sampling rate).
+    pub f_max_hz: f64,
+    /// Minimum prominence of a ridge peak in dB.
+    pub ridge_prominence_db: f64,
+    /// Ridges kept per channel (the longest).
+    pub max_ridges: usize,
+}
+
+impl Default for AnalysisConfig {
+    fn default() -> Self {
+        Self {
+            window_s: 1.0,
+            overlap_s: 0.9375,
+            psd_segment_s: 4.0,
+            f_min_hz: 1.0,
+            f_max_hz: 50.0,
+            ridge_prominence_db: 10.0,
+            max_ridges: 3,
+        }
+    }
+}
+
+impl AnalysisConfig {
+    /// Checks the settings; the error names the field and the allowed range.
+    pub fn validate(&self) -> Result<(), String> {
+        let pos = |name: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(format!("analysis.{name} = {v}: must be a positive number"))
+            }
+        };
+        pos("window_s", self.window_s)?;
+        pos("psd_segment_s", self.psd_segment_s)?;
+        pos("f_max_hz", self.f_max_hz)?;
+        if !(self.overlap_s.is_finite() && self.overlap_s >= 0.0 && self.overlap_s < self.window_s)
+        {
+            return Err(format!(
+                "analysis.overlap_s = {}: must lie in [0, window_s = {}) s",
+                self.overlap_s, self.window_s
+            ));
+        }
+        if !(self.f_min_hz.is_finite() && self.f_min_hz >= 0.0 && self.f_min_hz < self.f_max_hz) {
+            return Err(format!(
+                "analysis.f_min_hz = {}: must lie in [0, f_max_hz = {}) Hz",
+                self.f_min_hz, self.f_max_hz
+            ));
+        }
+        if !self.ridge_prominence_db.is_finite() || self.ridge_prominence_db < 0.0 {
+            return Err(format!(
+                "analysis.ridge_prominence_db = {}: must be ≥ 0 dB",
+                self.ridge_prominence_db
+            ));
+        }
+        Ok(())
+    }
+
+    /// The band [f_min, f_max] in Hz for a record sampled at `fs_hz`.
+    pub fn band_hz(&self, fs_hz: f64) -> (f64, f64) {
+        (self.f_min_hz, self.f_max_hz.min(0.45 * fs_hz))
+    }
+}
+
+/// One analysed channel.
+#[derive(Debug, Clone)]
+pub struct ChannelAnalysis {
+    /// Channel name (a station or TMD name).
+    pub name: String,
+    /// Sampling rate in Hz.
+    pub fs_hz: f64,
+    /// Acceleration samples in m/s², from t = 0.
+    pub samples: Vec<f64>,
+    /// One-sided Welch PSD (Hann, median-free mean average) in (m/s²)²/Hz.
+    pub psd: Spectrum,
+    /// STFT spectrogram in (m/s²)²/Hz.
+    pub spectrogram: Spectrogram,
+    /// The longest ridges (peak tracks) of the spectrogram within the band, longest first.
+    pub ridges: Vec<Ridge>,
+}
+
+impl ChannelAnalysis {
+    /// Analyses `samples` (m/s², sampled at `fs_hz`) with `cfg`.
+    pub fn compute(
+        name: &str,
+        samples: &[f64],
+        fs_hz: f64,
+        cfg: &AnalysisConfig,
+    ) -> Result<Self, SignalError> {
+        let n = samples.len();
+        let mut nperseg = ((cfg.psd_segment_s * fs_hz).round() as usize).max(8);
+        if 2 * nperseg > n {
+            nperseg = (n / 2).max(8);
+        }
+        let psd = welch(
+            samples,
+            fs_hz,
+            &WelchConfig {
+                window: Window::Hann,
+                nperseg,
+                noverlap: None,
+                nfft: None,
+                detrend: Detrend::Mean,
+                average: Average::Mean,
+            },
+        )?;
+        let mut stft = Stft::new(
+            &SpectrogramConfig {
+                segment: Length::Seconds(cfg.window_s),
+                overlap: Length::Seconds(cfg.overlap_s),
+                ..SpectrogramConfig::default()
+            },
+            fs_hz,
+        )?;
+        let spectrogram = stft.spectrogram(samples)?;
+        let (f_lo, f_hi) = cfg.band_hz(fs_hz);
+        let mut ridges = track_ridges(
+            &spectrogram,
+            &RidgeOptions {
+                peaks: PeakOptions {
+                    f_min_hz: f_lo,
+                    f_max_hz: f_hi,
+                    min_prominence_db: cfg.ridge_prominence_db,
+                    max_peaks: cfg.max_ridges.max(1),
+                },
+                max_jump_hz: 1.5,
+                min_frames: 16,
+                ..RidgeOptions::default()
+            },
+        );
+        ridges.sort_by_key(|r| std::cmp::Reverse(r.times_s.len()));
+        ridges.truncate(cfg.max_ridges);
+        Ok(Self {
+            name: name.to_string(),
+            fs_hz,
+            samples: samples.to_vec(),
+            psd,
+            spectrogram,
+            ridges,
+        })
+    }
+
+    /// Duration of the record in seconds.
+    pub fn duration_s(&self) -> f64 {
+        self.samples.len() as f64 / self.fs_hz
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_sine_gives_one_ridge_at_its_frequency_and_a_psd_peak_there() {
+        let fs = 128.0;
+        let x: Vec<f64> = (0..(30.0 * fs) as usize)
+            .map(|k| (2.0 * std::f64::consts::PI * 12.25 * k as f64 / fs).sin())
+            .collect();
+        let a = ChannelAnalysis::compute("s", &x, fs, &AnalysisConfig::default()).expect("ok");
+        let (k, _) = a
+            .psd
+            .values
+            .iter()
+            .enumerate()
+            .fold((0, 0.0), |m, (k, v)| if *v > m.1 { (k, *v) } else { m });
+        assert!((a.psd.freqs_hz[k] - 12.25).abs() <= 0.25 + 1e-9);
+        assert_eq!(a.ridges.len(), 1, "{:?}", a.ridges.len());
+        let f = a.ridges[0].mean_freq_hz();
+        assert!((f - 12.25).abs() < 0.05, "{f}");
+        assert!((a.duration_s() - 30.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn bad_settings_are_named() {
+        let c = AnalysisConfig {
+            overlap_s: 2.0,
+            ..AnalysisConfig::default()
+        };
+        assert!(
+            c.validate()
+                .expect_err("refused")
+                .contains("analysis.overlap_s")
+        );
+        let c = AnalysisConfig {
+            f_min_hz: 60.0,
+            ..AnalysisConfig::default()
+        };
+        assert!(
+            c.validate()
+                .expect_err("refused")
+                .contains("analysis.f_min_hz")
+        );
+        assert!(AnalysisConfig::default().validate().is_ok());
+    }
+}

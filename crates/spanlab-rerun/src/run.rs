@@ -1,0 +1,87 @@
+//! One run's complete recording: the scene (for simulations), the sensors, the spectra, the
+//! identification and the TMD energy, with the layout entry that shows them.
+
+use rerun::RecordingStream;
+use spanlab_identify::{ChannelAnalysis, RecordResult};
+use spanlab_model::{Response, Scenario};
+
+use crate::{
+    FrequencyTrack, RerunError, RunLayout, SceneOptions, SceneSummary, SensorChannel,
+    log_channel_spectra, log_identification, log_model_tracks, log_scene, log_sensors,
+    log_tmd_energy,
+};
+
+/// What to log for one run.
+pub struct RunData<'a> {
+    /// Entity prefix (`""`, or `/runs/{id}`).
+    pub prefix: String,
+    /// Title of the run (tab name, identification heading).
+    pub title: String,
+    /// The simulated crossing, when the run is a simulation.
+    pub simulation: Option<(&'a Scenario, &'a Response)>,
+    /// Analysed channels (sensors and spectra), in display order.
+    pub channels: &'a [ChannelAnalysis],
+    /// Legend per channel (same order), e.g. `L1 (x = 2.70 m)`.
+    pub legends: Vec<String>,
+    /// Shown frequency band in Hz.
+    pub band_hz: (f64, f64),
+    /// The model's frequency tracks to draw (may be empty).
+    pub model: Vec<FrequencyTrack>,
+    /// The identification and the bare fundamental f_s it assumed, in Hz.
+    pub identification: Option<(f64, &'a RecordResult)>,
+    /// 3D scene settings.
+    pub scene: SceneOptions,
+}
+
+/// Logs `d` and returns its layout entry (and the scene summary, for simulations).
+pub fn log_run(
+    rec: &RecordingStream,
+    d: &RunData<'_>,
+) -> Result<(RunLayout, Option<SceneSummary>), RerunError> {
+    let p = d.prefix.as_str();
+    let mut scene = None;
+    let mut tmd = false;
+    if let Some((s, r)) = d.simulation {
+        scene = Some(log_scene(rec, p, s, r, &d.scene)?);
+        if !r.tmds.is_empty() {
+            log_tmd_energy(rec, p, &r.tmds, s.time.dt_s)?;
+            tmd = true;
+        }
+    }
+    let sensors: Vec<SensorChannel<'_>> = d
+        .channels
+        .iter()
+        .enumerate()
+        .map(|(i, c)| SensorChannel {
+            name: &c.name,
+            legend: d.legends.get(i).map_or(c.name.as_str(), String::as_str),
+            fs_hz: c.fs_hz,
+            samples: &c.samples,
+            color: crate::palette::channel(i),
+        })
+        .collect();
+    log_sensors(rec, p, &sensors)?;
+    for (i, c) in d.channels.iter().enumerate() {
+        log_channel_spectra(rec, p, c, d.band_hz, &d.model, crate::palette::channel(i))?;
+    }
+    log_model_tracks(rec, p, &d.model)?;
+    if let Some((f0, r)) = d.identification {
+        log_identification(rec, p, &d.title, f0, r)?;
+    }
+    Ok((
+        RunLayout {
+            prefix: d.prefix.clone(),
+            title: d.title.clone(),
+            structure: d.simulation.is_some(),
+            channels: d.channels.iter().map(|c| c.name.clone()).collect(),
+            tmd_channels: d
+                .simulation
+                .map(|(_, r)| r.tmds.iter().map(|t| t.name.clone()).collect())
+                .unwrap_or_default(),
+            tmd,
+            identification: d.identification.is_some(),
+            exaggeration: scene.as_ref().map(|s| s.exaggeration),
+        },
+        scene,
+    ))
+}

@@ -1,0 +1,330 @@
+//! The 3D view: the beam's deflected shape (exaggerated, the factor in its label), the
+//! supports, the moving mass, each TMD as a mass on a spring, and the stations.
+//!
+//! Coordinates: x along the span from the support where the mass enters, z up, in metres;
+//! deflections (positive downwards in the model) are drawn downwards, multiplied by the
+//! exaggeration factor.
+
+use rerun::{Boxes3D, Color, LineStrips3D, Points3D, RecordingStream, TimeColumn, ViewCoordinates};
+use spanlab_model::beam::Modes;
+use spanlab_model::{Response, Scenario};
+
+use crate::{RerunError, TIMELINE, palette};
+
+/// Settings of the 3D view.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneOptions {
+    /// Frames per second of the animated shape (at least; sampled from the response).
+    pub min_fps: f64,
+    /// Points along the span for the deflected shape.
+    pub shape_points: usize,
+    /// Deflection exaggeration; None picks a round factor that draws the peak deflection
+    /// at about 12 % of the span.
+    pub exaggeration: Option<f64>,
+}
+
+impl Default for SceneOptions {
+    fn default() -> Self {
+        Self {
+            min_fps: 30.0,
+            shape_points: 97,
+            exaggeration: None,
+        }
+    }
+}
+
+/// A round factor (1, 2 or 5 × 10ᵏ) that draws `peak_m` at about `target_m`.
+pub fn round_exaggeration(peak_m: f64, target_m: f64) -> f64 {
+    if !(peak_m.is_finite() && peak_m > 0.0) {
+        return 1.0;
+    }
+    let raw = target_m / peak_m;
+    let decade = 10f64.powf(raw.log10().floor());
+    let m = raw / decade;
+    let step = if m >= 5.0 {
+        5.0
+    } else if m >= 2.0 {
+        2.0
+    } else {
+        1.0
+    };
+    step * decade
+}
+
+/// The response samples shown as animation frames: every `stride`-th, where the stride
+/// keeps at least `min_fps` frames per second.
+pub fn frame_indices(n_samples: usize, dt_s: f64, min_fps: f64) -> Vec<usize> {
+    let stride = ((1.0 / (dt_s * min_fps.max(1e-9))).floor() as usize).max(1);
+    (0..n_samples).step_by(stride).collect()
+}
+
+/// What [`log_scene`] logged.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneSummary {
+    /// Animation frames.
+    pub frames: usize,
+    /// The exaggeration used.
+    pub exaggeration: f64,
+    /// Peak deflection of the span over the record in metres.
+    pub peak_deflection_m: f64,
+}
+
+/// Logs the 3D scene of one simulated crossing under `prefix` (e.g. `""` or `runs/no_tmd`).
+pub fn log_scene(
+    rec: &RecordingStream,
+    prefix: &str,
+    scenario: &Scenario,
+    response: &Response,
+    opts: &SceneOptions,
+) -> Result<SceneSummary, RerunError> {
+    let root = format!("{prefix}/structure");
+    let l = scenario.beam.length_m;
+    let modes = Modes::new(&scenario.beam);
+    let nm = response.n_modes;
+    let nd = response.n_dof;
+    let np = opts.shape_points.max(3);
+    let xs: Vec<f64> = (0..np).map(|i| l * i as f64 / (np - 1) as f64).collect();
+    let phis: Vec<Vec<f64>> = xs.iter().map(|x| modes.phi_at(*x)).collect();
+    let w_at = |phi: &[f64], k: usize| -> f64 {
+        phi.iter()
+            .zip(&response.q[k * nd..k * nd + nm])
+            .map(|(p, q)| p * q)
+            .sum()
+    };
+    let dt = scenario.time.dt_s;
+    let frames = frame_indices(response.time_s.len(), dt, opts.min_fps);
+    let peak = frames
+        .iter()
+        .flat_map(|&k| phis.iter().map(move |p| (p, k)))
+        .fold(0.0f64, |m, (p, k)| m.max(w_at(p, k).abs()));
+    let exag = opts
+        .exaggeration
+        .unwrap_or_else(|| round_exaggeration(peak, 0.12 * l));
+    let z = |w_m: f64| -> f32 { (-w_m * exag) as f32 };
+    let times =
+        || TimeColumn::new_duration_secs(TIMELINE, frames.iter().map(|&k| response.time_s[k]));
+
+    rec.log_static(root.as_str(), &ViewCoordinates::RIGHT_HAND_Z_UP())?;
+
+    // Supports: a pin at x = 0 and a roller at x = L, drawn as triangles under the beam ends.
+    let h = (0.04 * l) as f32;
+    let tri = |x: f32| {
+        vec![
+            [x, 0.0, 0.0],
+            [x - h * 0.6, 0.0, -h],
+            [x + h * 0.6, 0.0, -h],
+            [x, 0.0, 0.0],
+        ]
+    };
+    let lf = l as f32;
+    rec.log_static(
+        format!("{root}/supports"),
+        &LineStrips3D::new([
+            tri(0.0),
+            tri(lf),
+            vec![
+                [lf - h * 0.8, 0.0, -h * 1.25],
+                [lf + h * 0.8, 0.0, -h * 1.25],
+            ],
+        ])
+        .with_colors([palette::SUPPORT])
+        .with_radii([0.006f32])
+        .with_labels(["pin", "roller", ""]),
+    )?;
+    rec.log_static(
+        format!("{root}/beam/undeformed"),
+        &LineStrips3D::new([[[0.0f32, 0.0, 0.0], [lf, 0.0, 0.0]]])
+            .with_colors([palette::GRID])
+            .with_radii([0.003f32]),
+    )?;
+
+    // The deflected shape, one strip per frame.
+    let strips: Vec<Vec<[f32; 3]>> = frames
+        .iter()
+        .map(|&k| {
+            xs.iter()
+                .zip(&phis)
+                .map(|(x, p)| [*x as f32, 0.0, z(w_at(p, k))])
+                .collect()
+        })
+        .collect();
+    rec.log_static(
+        format!("{root}/beam/deflected"),
+        &LineStrips3D::update_fields()
+            .with_colors([palette::BEAM])
+            .with_radii([0.02f32]),
+    )?;
+    rec.send_columns(
+        format!("{root}/beam/deflected"),
+        [times()],
+        LineStrips3D::update_fields()
+            .with_strips(strips)
+            .columns_of_unit_batches()?,
+    )?;
+
+    // The moving mass: a box on the deflected beam while it is on the span.
+    let half = (0.025 * l) as f32;
+    let mass_centres: Vec<[f32; 3]> = frames
+        .iter()
+        .map(|&k| {
+            let x = response.mass_position_m[k];
+            if x.is_finite() {
+                let p = modes.phi_at(x);
+                [x as f32, 0.0, z(w_at(&p, k)) + half]
+            } else {
+                // Off the span: it rolls on past the exit support and parks there.
+                let x_off = (scenario.moving_mass.speed_m_per_s * response.time_s[k]).min(1.1 * l);
+                [x_off as f32, 0.0, half]
+            }
+        })
+        .collect();
+    let mm = &scenario.moving_mass;
+    rec.log_static(
+        format!("{root}/moving_mass"),
+        &Boxes3D::update_fields()
+            .with_half_sizes([[half, half, half]])
+            .with_colors([palette::MASS])
+            .with_labels([format!(
+                "moving mass {:.1} kg at {:.2} m/s",
+                mm.mass_kg, mm.speed_m_per_s
+            )])
+            .with_show_labels(true),
+    )?;
+    rec.send_columns(
+        format!("{root}/moving_mass"),
+        [times()],
+        Boxes3D::update_fields()
+            .with_centers(mass_centres)
+            .columns_of_unit_batches()?,
+    )?;
+
+    // Each TMD hangs under the beam: a spring from the beam to its mass, which moves with
+    // the TMD's total displacement.
+    let hang = (0.10 * l) as f32;
+    for (j, tmd) in response.tmds.iter().enumerate() {
+        let p = modes.phi_at(tmd.position_m);
+        let x = tmd.position_m as f32;
+        let base = format!("{root}/tmds/{}", tmd.name);
+        let mut springs = Vec::with_capacity(frames.len());
+        let mut centres = Vec::with_capacity(frames.len());
+        for &k in &frames {
+            let top = z(w_at(&p, k));
+            let bottom = z(tmd.total_displacement_m[k]) - hang;
+            springs.push(zigzag(x, top, bottom + half * 0.8, 7, 0.35 * half));
+            centres.push([x, 0.0, bottom]);
+        }
+        let mass_kg = scenario.tmds.get(j).map_or(f64::NAN, |t| t.mass_kg);
+        rec.log_static(
+            format!("{base}/spring"),
+            &LineStrips3D::update_fields()
+                .with_colors([palette::SPRING])
+                .with_radii([0.004f32]),
+        )?;
+        rec.send_columns(
+            format!("{base}/spring"),
+            [times()],
+            LineStrips3D::update_fields()
+                .with_strips(springs)
+                .columns_of_unit_batches()?,
+        )?;
+        rec.log_static(
+            format!("{base}/mass"),
+            &Boxes3D::update_fields()
+                .with_half_sizes([[half * 0.8, half * 0.8, half * 0.8]])
+                .with_colors([palette::TMD])
+                .with_labels([format!(
+                    "{} {:.1} kg at x = {:.2} m",
+                    tmd.name, mass_kg, tmd.position_m
+                )])
+                .with_show_labels(true),
+        )?;
+        rec.send_columns(
+            format!("{base}/mass"),
+            [times()],
+            Boxes3D::update_fields()
+                .with_centers(centres)
+                .columns_of_unit_batches()?,
+        )?;
+    }
+
+    // Stations: points on the deflected beam, named.
+    if !response.stations.is_empty() {
+        let positions: Vec<[f32; 3]> = frames
+            .iter()
+            .flat_map(|&k| {
+                response
+                    .stations
+                    .iter()
+                    .map(move |s| [s.position_m as f32, 0.0, z(s.displacement_m[k])])
+            })
+            .collect();
+        let labels: Vec<String> = response
+            .stations
+            .iter()
+            .map(|s| format!("{} ({:.2} m)", s.name, s.position_m))
+            .collect();
+        let colors: Vec<Color> = (0..response.stations.len()).map(palette::channel).collect();
+        rec.log_static(
+            format!("{root}/stations"),
+            &Points3D::update_fields()
+                .with_labels(labels)
+                .with_colors(colors)
+                .with_radii([0.035f32])
+                .with_show_labels(true),
+        )?;
+        rec.send_columns(
+            format!("{root}/stations"),
+            [times()],
+            Points3D::update_fields()
+                .with_positions(positions)
+                .columns(std::iter::repeat_n(response.stations.len(), frames.len()))?,
+        )?;
+    }
+    Ok(SceneSummary {
+        frames: frames.len(),
+        exaggeration: exag,
+        peak_deflection_m: peak,
+    })
+}
+
+/// A vertical zig-zag spring at x from z = `top` down to z = `bottom`.
+fn zigzag(x: f32, top: f32, bottom: f32, coils: usize, amp: f32) -> Vec<[f32; 3]> {
+    let n = 2 * coils + 2;
+    (0..=n)
+        .map(|i| {
+            let s = i as f32 / n as f32;
+            let zz = top + (bottom - top) * s;
+            let dx = if i == 0 || i == n {
+                0.0
+            } else if i % 2 == 1 {
+                amp
+            } else {
+                -amp
+            };
+            [x + dx, 0.0, zz]
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exaggeration_is_round_and_near_the_target() {
+        assert_eq!(round_exaggeration(1e-3, 0.47), 200.0);
+        assert_eq!(round_exaggeration(2e-4, 0.47), 2000.0);
+        assert_eq!(round_exaggeration(0.0, 0.47), 1.0);
+        for peak in [3.1e-5, 7.7e-4, 0.012] {
+            let e = round_exaggeration(peak, 0.5);
+            assert!(peak * e <= 0.5 && peak * e > 0.1, "{peak} {e}");
+        }
+    }
+
+    #[test]
+    fn frames_keep_at_least_the_asked_rate() {
+        let f = frame_indices(1000, 1.0 / 128.0, 30.0);
+        assert_eq!(f[1] - f[0], 4);
+        assert_eq!(frame_indices(10, 0.1, 30.0).len(), 10);
+    }
+}

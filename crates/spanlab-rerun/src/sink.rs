@@ -1,0 +1,257 @@
+//! Where a recording goes: an `.rrd` file (written to a temporary, renamed when finished),
+//! a live viewer over gRPC, or a viewer spawned for the occasion; any combination.
+
+use std::net::{TcpStream, ToSocketAddrs};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use rerun::external::re_uri::ProxyUri;
+use rerun::sink::{FileSink, GrpcSink, LogSink};
+use rerun::{RecordingStream, RecordingStreamBuilder};
+
+use crate::RerunError;
+
+/// The viewer address `--connect` uses when given without a URL.
+pub const DEFAULT_CONNECT_URL: &str = "rerun+http://127.0.0.1:9876/proxy";
+
+/// Destinations of one recording.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Sinks {
+    /// Save to this `.rrd` file.
+    pub rrd: Option<PathBuf>,
+    /// Stream live to the viewer at this `rerun+http://HOST:PORT/proxy` URL.
+    pub connect: Option<String>,
+    /// Start a viewer (the `rerun` executable on PATH) and stream to it.
+    pub spawn: bool,
+}
+
+impl Sinks {
+    /// True when there is nowhere to send a recording.
+    pub fn is_empty(&self) -> bool {
+        self.rrd.is_none() && self.connect.is_none() && !self.spawn
+    }
+}
+
+/// What [`Recorder::finish`] did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Finished {
+    /// The `.rrd` file written, with its size in bytes.
+    pub rrd: Option<(PathBuf, u64)>,
+    /// The viewer URL streamed to, if any.
+    pub streamed_to: Option<String>,
+    /// Why streaming was skipped (an unreachable viewer), if it was asked for and failed.
+    pub stream_error: Option<String>,
+    /// Wall time from [`Recorder::open`] to the end of [`Recorder::finish`], in seconds.
+    pub elapsed_s: f64,
+}
+
+/// An open recording stream and the bookkeeping to finish it cleanly.
+pub struct Recorder {
+    rec: RecordingStream,
+    file: Option<(PathBuf, PathBuf)>,
+    streamed_to: Option<String>,
+    stream_error: Option<String>,
+    started: Instant,
+}
+
+/// The temporary a file is written to before it is renamed: `DIR/.NAME.partial-PID`.
+fn temporary_for(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "recording.rrd".into());
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty());
+    let tmp = format!(".{name}.partial-{}", std::process::id());
+    dir.map_or_else(|| PathBuf::from(&tmp), |d| d.join(&tmp))
+}
+
+/// Parses a viewer URL and checks that something listens there (one TCP connection, 2 s).
+fn probe_viewer(url: &str) -> Result<ProxyUri, String> {
+    let uri: ProxyUri = url.parse().map_err(|e| {
+        format!("`{url}` is not a viewer URL ({e}); expected rerun+http://HOST:PORT/proxy")
+    })?;
+    let host = uri.origin.host.to_string();
+    let host = host.trim_start_matches('[').trim_end_matches(']');
+    let addrs: Vec<_> = (host, uri.origin.port)
+        .to_socket_addrs()
+        .map_err(|e| format!("cannot resolve the viewer host `{host}` of {url}: {e}"))?
+        .collect();
+    let mut last = None;
+    for a in &addrs {
+        match TcpStream::connect_timeout(a, Duration::from_secs(2)) {
+            Ok(_) => return Ok(uri),
+            Err(e) => last = Some(e),
+        }
+    }
+    Err(format!(
+        "no Rerun viewer answers at {url} ({}); start one with `rerun` (pip install rerun-sdk==0.36.3), \
+         or pass --spawn",
+        last.map_or_else(|| "no address".to_string(), |e| e.to_string())
+    ))
+}
+
+impl Recorder {
+    /// Opens a recording named `recording_name` of the application `app_id` on `sinks`.
+    ///
+    /// The file, if any, is created at once as a temporary beside its final name (so an
+    /// unwritable folder fails here, before any work). An unreachable viewer is not an error
+    /// here: the recording goes on to the other sinks and [`Finished::stream_error`] says why.
+    pub fn open(
+        app_id: &'static str,
+        recording_name: &str,
+        sinks: &Sinks,
+    ) -> Result<Self, RerunError> {
+        let started = Instant::now();
+        let mut list: Vec<Box<dyn LogSink>> = Vec::new();
+        let mut file = None;
+        if let Some(path) = &sinks.rrd {
+            if let Some(dir) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+                std::fs::create_dir_all(dir).map_err(|e| RerunError::File {
+                    path: path.clone(),
+                    reason: format!("cannot create its folder: {e}"),
+                })?;
+            }
+            let tmp = temporary_for(path);
+            let sink = FileSink::new(&tmp).map_err(|e| RerunError::File {
+                path: path.clone(),
+                reason: e.to_string(),
+            })?;
+            list.push(Box::new(sink));
+            file = Some((tmp, path.clone()));
+        }
+        let mut streamed_to = None;
+        let mut stream_error = None;
+        if sinks.spawn {
+            let opts = rerun::SpawnOptions::default();
+            match rerun::spawn(&opts) {
+                Ok(_) => {
+                    let url = format!("rerun+http://{}/proxy", opts.connect_addr());
+                    match probe_viewer(&url) {
+                        Ok(uri) => {
+                            list.push(Box::new(GrpcSink::new(uri)));
+                            streamed_to = Some(url);
+                        }
+                        Err(e) => stream_error = Some(e),
+                    }
+                }
+                Err(e) => {
+                    stream_error = Some(format!(
+                        "--spawn: cannot start a viewer ({e}); install it with \
+                         `pip install rerun-sdk==0.36.3` so that `rerun` is on PATH"
+                    ))
+                }
+            }
+        }
+        if let Some(url) = &sinks.connect
+            && streamed_to.as_deref() != Some(url.as_str())
+        {
+            match probe_viewer(url) {
+                Ok(uri) => {
+                    list.push(Box::new(GrpcSink::new(uri)));
+                    streamed_to = Some(url.clone());
+                }
+                Err(e) => stream_error = Some(e),
+            }
+        }
+        let rec = if list.is_empty() {
+            RecordingStreamBuilder::new(app_id)
+                .recording_name(recording_name)
+                .buffered()?
+        } else {
+            RecordingStreamBuilder::new(app_id)
+                .recording_name(recording_name)
+                .set_sinks(list)?
+        };
+        Ok(Self {
+            rec,
+            file,
+            streamed_to,
+            stream_error,
+            started,
+        })
+    }
+
+    /// The stream to log to.
+    pub fn stream(&self) -> &RecordingStream {
+        &self.rec
+    }
+
+    /// Flushes every sink, closes the file and renames it to its final name.
+    pub fn finish(self) -> Result<Finished, RerunError> {
+        let Self {
+            rec,
+            file,
+            streamed_to,
+            stream_error,
+            started,
+        } = self;
+        let flushed = rec.flush_with_timeout(Duration::from_secs(20));
+        rec.disconnect();
+        drop(rec);
+        let rrd = match file {
+            Some((tmp, path)) => {
+                if let Err(e) = flushed {
+                    let _ = std::fs::remove_file(&tmp);
+                    return Err(RerunError::File {
+                        path,
+                        reason: format!("flushing the recording failed: {e}"),
+                    });
+                }
+                std::fs::rename(&tmp, &path).map_err(|e| {
+                    let _ = std::fs::remove_file(&tmp);
+                    RerunError::File {
+                        path: path.clone(),
+                        reason: format!("cannot rename the finished temporary into place: {e}"),
+                    }
+                })?;
+                let bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
+                Some((path, bytes))
+            }
+            None => None,
+        };
+        Ok(Finished {
+            rrd,
+            streamed_to,
+            stream_error,
+            elapsed_s: started.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// Abandons the recording: the temporary file, if any, is removed and nothing is renamed.
+    pub fn abandon(self) {
+        self.rec.disconnect();
+        if let Some((tmp, _)) = &self.file {
+            let _ = std::fs::remove_file(tmp);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn temporaries_sit_beside_the_final_file() {
+        let t = temporary_for(Path::new("out/run.rrd"));
+        assert_eq!(t.parent(), Some(Path::new("out")));
+        assert!(
+            t.file_name()
+                .is_some_and(|n| n.to_string_lossy().starts_with(".run.rrd.partial-"))
+        );
+        assert!(temporary_for(Path::new("run.rrd")).parent() == Some(Path::new("")));
+    }
+
+    #[test]
+    fn a_closed_port_is_reported_with_the_fix() {
+        let l = std::net::TcpListener::bind("127.0.0.1:0").expect("bind");
+        let port = l.local_addr().expect("addr").port();
+        drop(l);
+        let e = probe_viewer(&format!("rerun+http://127.0.0.1:{port}/proxy")).expect_err("refused");
+        assert!(
+            e.contains("no Rerun viewer answers") && e.contains("--spawn"),
+            "{e}"
+        );
+        let e = probe_viewer("http://nowhere").expect_err("refused");
+        assert!(e.contains("not a viewer URL"), "{e}");
+    }
+}

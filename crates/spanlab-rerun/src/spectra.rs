@@ -1,0 +1,367 @@
+//! Spectral views of one channel: its spectrogram as a colour-mapped image with time and
+//! frequency axes marked, the detected ridges and the model's frequency trace drawn over it,
+//! a time cursor, and its PSD as a bar chart against frequency.
+//!
+//! The spectrogram image has one column per STFT frame (time increasing to the right) and
+//! one row per frequency bin (frequency increasing upwards, 0 Hz at the bottom row); its
+//! colour is 10·log₁₀ of the PSD relative to the image's peak, over 60 dB (viridis: dark is
+//! 60 dB or more below the peak, yellow the peak). The PSD bar chart shows
+//! 10·log₁₀(P / P_peak) + 80 dB per Welch bin (0 is 80 dB below the channel's peak), against
+//! frequency in Hz.
+
+use rerun::{
+    BarChart, Color, Image, LineStrips2D, Points2D, RecordingStream, Scalars, SeriesLines,
+    TextDocument, TimeColumn,
+};
+use spanlab_identify::ChannelAnalysis;
+
+use crate::{RerunError, TIMELINE, palette};
+
+/// Dynamic range of the spectrogram colours in dB.
+pub const SPECTROGRAM_RANGE_DB: f64 = 60.0;
+/// Floor of the PSD bars in dB below the channel's peak.
+pub const PSD_FLOOR_DB: f64 = 80.0;
+
+/// A frequency over time: a detected ridge or a model trace.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrequencyTrack {
+    /// Name shown in the legend, e.g. `ridge 1` or `model f₋ (with TMD)`.
+    pub name: String,
+    /// Times in seconds from the record's start.
+    pub times_s: Vec<f64>,
+    /// Frequencies in Hz.
+    pub freqs_hz: Vec<f64>,
+}
+
+/// The model's frozen-time trace as tracks: the bare span's fundamental and, when the
+/// scenario carries a TMD, the pair it splits into.
+pub fn model_tracks(trace: &spanlab_identify::Trace, with_tmd: bool) -> Vec<FrequencyTrack> {
+    let mut out = vec![FrequencyTrack {
+        name: "model f1, bare span".into(),
+        times_s: trace.times_s.clone(),
+        freqs_hz: trace.bare_hz.clone(),
+    }];
+    if with_tmd {
+        out.push(FrequencyTrack {
+            name: "model f-, with TMD".into(),
+            times_s: trace.times_s.clone(),
+            freqs_hz: trace.tmd_pair_hz.iter().map(|p| p.0).collect(),
+        });
+        out.push(FrequencyTrack {
+            name: "model f+, with TMD".into(),
+            times_s: trace.times_s.clone(),
+            freqs_hz: trace.tmd_pair_hz.iter().map(|p| p.1).collect(),
+        });
+    }
+    out
+}
+
+/// Maps a spectrogram's (time, frequency) to image pixel coordinates.
+#[derive(Debug, Clone, Copy)]
+struct PixelMap {
+    t0_s: f64,
+    hop_s: f64,
+    df_hz: f64,
+    rows: usize,
+    /// Image rows per frequency bin (bins are repeated so the image is about twice as wide
+    /// as tall).
+    stretch: usize,
+}
+
+impl PixelMap {
+    fn x(&self, t_s: f64) -> f32 {
+        ((t_s - self.t0_s) / self.hop_s + 0.5) as f32
+    }
+    fn y(&self, f_hz: f64) -> f32 {
+        ((self.rows as f64 - 0.5 - f_hz / self.df_hz) * self.stretch as f64) as f32
+    }
+    fn height(&self) -> f32 {
+        (self.rows * self.stretch) as f32
+    }
+}
+
+/// Round tick spacing for a span: 1, 2 or 5 × 10ᵏ giving 4 to 10 ticks.
+fn tick_step(span: f64) -> f64 {
+    let raw = span / 6.0;
+    let decade = 10f64.powf(raw.log10().floor());
+    let m = raw / decade;
+    decade
+        * if m < 1.5 {
+            1.0
+        } else if m < 3.5 {
+            2.0
+        } else if m < 7.5 {
+            5.0
+        } else {
+            10.0
+        }
+}
+
+/// Logs the spectral views of `a` under `{prefix}/spectra/{name}` and its ridges and the
+/// given model tracks under `{prefix}/frequencies/{name}`; `band_hz` is the shown band.
+pub fn log_channel_spectra(
+    rec: &RecordingStream,
+    prefix: &str,
+    a: &ChannelAnalysis,
+    band_hz: (f64, f64),
+    model: &[FrequencyTrack],
+    color: Color,
+) -> Result<(), RerunError> {
+    let base = format!("{prefix}/spectra/{}", a.name);
+    let s = &a.spectrogram;
+    let frames = s.times_s.len();
+    let df = if s.freqs_hz.len() > 1 {
+        s.freqs_hz[1] - s.freqs_hz[0]
+    } else {
+        1.0
+    };
+    let rows = s
+        .freqs_hz
+        .iter()
+        .take_while(|f| **f <= band_hz.1 + 1e-9)
+        .count();
+    if frames == 0 || rows == 0 {
+        return Ok(());
+    }
+    let hop = if frames > 1 {
+        s.times_s[1] - s.times_s[0]
+    } else {
+        1.0
+    };
+    let stretch = (frames / (2 * rows)).clamp(1, 16);
+    let map = PixelMap {
+        t0_s: s.times_s[0],
+        hop_s: hop,
+        df_hz: df,
+        rows,
+        stretch,
+    };
+    // Colour-mapped image, dB relative to the shown peak.
+    let bins = s.bins();
+    let db = |k: usize, j: usize| spanlab_signal::to_db(s.psd[k * bins + j]);
+    let mut peak = f64::NEG_INFINITY;
+    for k in 0..frames {
+        for j in 0..rows {
+            peak = peak.max(db(k, j));
+        }
+    }
+    let height = rows * stretch;
+    let mut rgb = vec![0u8; frames * height * 3];
+    for r in 0..height {
+        let j = rows - 1 - r / stretch;
+        for k in 0..frames {
+            let v =
+                ((db(k, j) - peak + SPECTROGRAM_RANGE_DB) / SPECTROGRAM_RANGE_DB).clamp(0.0, 1.0);
+            let c = colorous::VIRIDIS.eval_continuous(v);
+            let i = 3 * (r * frames + k);
+            rgb[i..i + 3].copy_from_slice(&[c.r, c.g, c.b]);
+        }
+    }
+    rec.log_static(
+        format!("{base}/spectrogram"),
+        &Image::from_rgb24(rgb, [frames as u32, height as u32]),
+    )?;
+    rec.log_static(
+        format!("{base}/spectrogram/axes"),
+        &TextDocument::from_markdown(format!(
+            "**Spectrogram of `{}`**: x = time, {:.4} s per column (STFT hop), first column at \
+             t = {:.3} s; y = frequency, {:.3} Hz per {stretch} rows, 0 Hz at the bottom, {:.1} Hz at the top. \
+             Colour: 10·log₁₀ PSD relative to the peak over {SPECTROGRAM_RANGE_DB} dB (viridis). \
+             Lines: detected ridges (white), the model's frozen-time trace (orange), the time cursor (magenta).",
+            a.name,
+            hop,
+            s.times_s[0],
+            df,
+            (rows - 1) as f64 * df
+        )),
+    )?;
+    // Axis ticks as labelled points outside the image.
+    let t_end = s.times_s[frames - 1];
+    let dt_tick = tick_step(t_end - s.times_s[0] + hop);
+    let df_tick = tick_step((rows - 1) as f64 * df) * if stretch < 3 { 2.0 } else { 1.0 };
+    let mut tick_pos = Vec::new();
+    let mut tick_lab = Vec::new();
+    let mut t = 0.0;
+    while t <= t_end + 1e-9 {
+        if t >= s.times_s[0] - 0.5 * hop {
+            tick_pos.push([map.x(t), map.height() + 4.0]);
+            tick_lab.push(format!("{t:.0} s"));
+        }
+        t += dt_tick;
+    }
+    let mut f = 0.0;
+    while f <= (rows - 1) as f64 * df + 1e-9 {
+        tick_pos.push([-6.0, map.y(f)]);
+        tick_lab.push(format!("{f:.0} Hz"));
+        f += df_tick;
+    }
+    rec.log_static(
+        format!("{base}/spectrogram/ticks"),
+        &Points2D::new(tick_pos)
+            .with_labels(tick_lab)
+            .with_radii([0.35f32])
+            .with_colors([palette::TEXT])
+            .with_show_labels(true),
+    )?;
+    // Ridges and model tracks over the image.
+    let to_px = |ts: &[f64], fs: &[f64]| -> Vec<[f32; 2]> {
+        ts.iter()
+            .zip(fs)
+            .filter(|(t, f)| {
+                f.is_finite() && **f <= (rows - 1) as f64 * df && **t >= s.times_s[0] - 0.5 * hop
+            })
+            .map(|(t, f)| [map.x(*t), map.y(*f)])
+            .collect()
+    };
+    if !a.ridges.is_empty() {
+        rec.log_static(
+            format!("{base}/spectrogram/ridges"),
+            &LineStrips2D::new(a.ridges.iter().map(|r| to_px(&r.times_s, &r.freqs_hz)))
+                .with_colors([palette::RIDGE])
+                .with_radii([0.6f32])
+                .with_draw_order(2.0),
+        )?;
+    }
+    if !model.is_empty() {
+        rec.log_static(
+            format!("{base}/spectrogram/model_trace"),
+            &LineStrips2D::new(model.iter().map(|m| to_px(&m.times_s, &m.freqs_hz)))
+                .with_colors([palette::MODEL])
+                .with_radii([0.45f32])
+                .with_draw_order(1.5),
+        )?;
+    }
+    // Time cursor, one line per frame time.
+    rec.log_static(
+        format!("{base}/spectrogram/cursor"),
+        &LineStrips2D::update_fields()
+            .with_colors([palette::CURSOR])
+            .with_radii([0.5f32])
+            .with_draw_order(3.0),
+    )?;
+    rec.send_columns(
+        format!("{base}/spectrogram/cursor"),
+        [TimeColumn::new_duration_secs(
+            TIMELINE,
+            s.times_s.iter().copied(),
+        )],
+        LineStrips2D::update_fields()
+            .with_strips(
+                s.times_s
+                    .iter()
+                    .map(|t| vec![[map.x(*t), 0.0], [map.x(*t), map.height()]]),
+            )
+            .columns_of_unit_batches()?,
+    )?;
+
+    // PSD bars against frequency.
+    let psd = &a.psd;
+    let keep: Vec<usize> = (0..psd.freqs_hz.len())
+        .filter(|&i| psd.freqs_hz[i] >= band_hz.0 && psd.freqs_hz[i] <= band_hz.1)
+        .collect();
+    if !keep.is_empty() {
+        let p_peak = keep.iter().fold(0.0f64, |m, &i| m.max(psd.values[i]));
+        let bars: Vec<f64> = keep
+            .iter()
+            .map(|&i| (10.0 * (psd.values[i] / p_peak).log10() + PSD_FLOOR_DB).max(0.0))
+            .collect();
+        let freqs: Vec<f64> = keep.iter().map(|&i| psd.freqs_hz[i]).collect();
+        rec.log_static(
+            format!("{base}/psd"),
+            &BarChart::new(bars)
+                .with_abscissa(freqs)
+                .with_widths(vec![psd.df_hz() as f32; keep.len()])
+                .with_color(color),
+        )?;
+    }
+
+    // Ridges and model tracks as series over time.
+    let fbase = format!("{prefix}/frequencies/{}", a.name);
+    for (i, r) in a.ridges.iter().enumerate() {
+        log_track(
+            rec,
+            &format!("{fbase}/ridge_{}", i + 1),
+            &format!("{} ridge {}", a.name, i + 1),
+            &r.times_s,
+            &r.freqs_hz,
+            color,
+        )?;
+    }
+    Ok(())
+}
+
+/// Logs the model's tracks once per run under `{prefix}/frequencies/model/...`.
+pub fn log_model_tracks(
+    rec: &RecordingStream,
+    prefix: &str,
+    model: &[FrequencyTrack],
+) -> Result<(), RerunError> {
+    for (i, m) in model.iter().enumerate() {
+        log_track(
+            rec,
+            &format!("{prefix}/frequencies/model/track_{}", i + 1),
+            &m.name,
+            &m.times_s,
+            &m.freqs_hz,
+            palette::MODEL,
+        )?;
+    }
+    Ok(())
+}
+
+fn log_track(
+    rec: &RecordingStream,
+    path: &str,
+    name: &str,
+    times_s: &[f64],
+    freqs_hz: &[f64],
+    color: Color,
+) -> Result<(), RerunError> {
+    rec.log_static(
+        path,
+        &SeriesLines::new()
+            .with_names([name])
+            .with_colors([color])
+            .with_widths([2.0f32]),
+    )?;
+    let (t, f): (Vec<f64>, Vec<f64>) = times_s
+        .iter()
+        .zip(freqs_hz)
+        .filter(|(_, f)| f.is_finite())
+        .map(|(t, f)| (*t, *f))
+        .unzip();
+    rec.send_columns(
+        path,
+        [TimeColumn::new_duration_secs(TIMELINE, t)],
+        Scalars::new(f).columns_of_unit_batches()?,
+    )?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ticks_are_round() {
+        assert_eq!(tick_step(17.7), 2.0);
+        assert_eq!(tick_step(50.0), 10.0);
+        assert_eq!(tick_step(185.0), 20.0);
+    }
+
+    #[test]
+    fn pixels_put_zero_hz_on_the_bottom_row() {
+        let m = PixelMap {
+            t0_s: 0.5,
+            hop_s: 0.0625,
+            df_hz: 1.0,
+            rows: 51,
+            stretch: 2,
+        };
+        assert_eq!(m.y(0.0), 101.0);
+        assert_eq!(m.y(50.0), 1.0);
+        assert_eq!(m.height(), 102.0);
+        assert_eq!(m.x(0.5), 0.5);
+        assert_eq!(m.x(0.5625), 1.5);
+    }
+}
