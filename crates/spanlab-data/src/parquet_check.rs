@@ -15,7 +15,10 @@ const MAGIC: &[u8; 4] = b"PAR1";
 fn decode<T: ReadThrift>(bytes: &[u8], what: &str) -> Result<(T, usize), String> {
     let mut cursor = bytes;
     let value = {
-        let mut prot = TCompactInputProtocol::new(&mut cursor, bytes.len().max(1024));
+        // The budget bounds what the decoder may allocate (list lengths times the size of
+        // the decoded structs): generous for honest files, far below a corrupted count's.
+        let budget = bytes.len().saturating_mul(256).max(1 << 20);
+        let mut prot = TCompactInputProtocol::new(&mut cursor, budget);
         std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             T::read_from_in_protocol(&mut prot)
         }))
@@ -122,4 +125,37 @@ pub fn check(bytes: &[u8]) -> Result<(), String> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use polars::prelude::*;
+
+    fn parquet_of(mut df: DataFrame) -> Vec<u8> {
+        let mut buf = Vec::new();
+        ParquetWriter::new(&mut buf).finish(&mut df).expect("write");
+        buf
+    }
+
+    #[test]
+    fn wide_honest_tables_pass_and_corrupt_counts_do_not() {
+        let cols: Vec<Column> = (0..40)
+            .map(|i| {
+                Column::new(
+                    format!("column_with_a_long_name_{i}").into(),
+                    vec![i as f64; 500],
+                )
+            })
+            .collect();
+        let bytes = parquet_of(DataFrame::new(500, cols).expect("frame"));
+        check(&bytes).expect("an honest file passes");
+        assert!(check(&bytes[..bytes.len() - 3]).is_err());
+        assert!(check(b"PAR1PAR1").is_err());
+        let mut footer_too_long = bytes.clone();
+        let n = footer_too_long.len();
+        footer_too_long[n - 8..n - 4].copy_from_slice(&u32::MAX.to_le_bytes());
+        let e = check(&footer_too_long).expect_err("a footer longer than the file");
+        assert!(e.contains("footer"), "{e}");
+    }
 }

@@ -125,13 +125,24 @@ impl Recorder {
             let opts = rerun::SpawnOptions::default();
             match rerun::spawn(&opts) {
                 Ok(_) => {
+                    // The viewer takes a moment to listen: poll for up to 20 s.
                     let url = format!("rerun+http://{}/proxy", opts.connect_addr());
-                    match probe_viewer(&url) {
+                    let deadline = Instant::now() + Duration::from_secs(20);
+                    let mut probed = probe_viewer(&url);
+                    while probed.is_err() && Instant::now() < deadline {
+                        std::thread::sleep(Duration::from_millis(200));
+                        probed = probe_viewer(&url);
+                    }
+                    match probed {
                         Ok(uri) => {
                             list.push(Box::new(GrpcSink::new(uri)));
                             streamed_to = Some(url);
                         }
-                        Err(e) => stream_error = Some(e),
+                        Err(_) => {
+                            stream_error = Some(format!(
+                                "--spawn: the viewer started but did not listen at {url} within 20 s"
+                            ))
+                        }
                     }
                 }
                 Err(e) => {
