@@ -434,6 +434,12 @@ mod tests {
         let cfg: WorkspaceConfig = toml::from_str(EMBEDDED_DEFAULTS).expect("embedded parses");
         assert_eq!(cfg.scenario(), Scenario::default());
         assert_eq!(cfg.solver, SolverOptions::default());
+        assert_eq!(cfg.sensor, SensorModel::default());
+        assert_eq!(cfg.analysis, AnalysisConfig::default());
+        assert_eq!(cfg.identify, IdentifySettings::default());
+        assert_eq!(cfg.visual, VisualSettings::default());
+        assert_eq!(cfg.datasets, DatasetLocations::default());
+        assert_eq!(cfg.output, OutputSettings::default());
     }
 
     fn root() -> toml::Value {

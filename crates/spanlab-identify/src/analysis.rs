@@ -92,7 +92,7 @@ pub struct ChannelAnalysis {
     pub fs_hz: f64,
     /// Acceleration samples in m/s², from t = 0.
     pub samples: Vec<f64>,
-    /// One-sided Welch PSD (Hann, median-free mean average) in (m/s²)²/Hz.
+    /// One-sided Welch PSD (Hann, half-overlapping segments, mean average) in (m/s²)²/Hz.
     pub psd: Spectrum,
     /// STFT spectrogram in (m/s²)²/Hz.
     pub spectrogram: Spectrogram,

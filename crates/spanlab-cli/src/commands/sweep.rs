@@ -4,8 +4,6 @@ use anyhow::{Context as _, Result, anyhow, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use spanlab_data::sweep::{SweepConfig, draw, run as run_cases};
 use spanlab_data::table::{feature_frame, record_frame, write_table};
-use spanlab_identify::IdentifyConfig;
-use spanlab_signal::SensorModel;
 
 use super::{Context, print_json};
 use crate::args::SweepArgs;
@@ -62,11 +60,7 @@ pub fn run_summary(ctx: &Context, a: &SweepArgs) -> Result<serde_json::Value> {
         .into_iter()
         .filter(|c| c.index % shards == shard)
         .collect();
-    let f0 = spanlab_model::frozen_modes(&base, None, false)?.frequencies_hz[0];
-    let id = IdentifyConfig {
-        f0_hz: f0,
-        ..IdentifyConfig::default()
-    };
+    let id = ctx.cfg.identify_config()?;
     let bar = if ctx.log.0 == Verbosity::Quiet {
         ProgressBar::hidden()
     } else {
@@ -79,9 +73,7 @@ pub fn run_summary(ctx: &Context, a: &SweepArgs) -> Result<serde_json::Value> {
         .map_err(|e| anyhow!("{e}"))?,
     );
     let t0 = std::time::Instant::now();
-    let (rows, recs) = run_cases(&mine, &SensorModel::default(), &id, a.records, &|| {
-        bar.inc(1)
-    })?;
+    let (rows, recs) = run_cases(&mine, &ctx.cfg.sensor, &id, a.records, &|| bar.inc(1))?;
     bar.finish_and_clear();
     let secs = t0.elapsed().as_secs_f64();
     let part = a
