@@ -110,16 +110,24 @@ fn outputs(summary: &Value, kind: &str) -> Vec<String> {
 #[test]
 fn the_paper_pipeline_writes_its_recording_figures_features_and_summary() {
     let out = out_dir("paper");
+    let copy = out.join("copy/paper-copy.rrd");
     let o = spanlab(
         &[
             "run",
             "pipelines/paper.toml",
             "--out",
             out.to_str().expect("utf8"),
+            "--rrd",
+            copy.to_str().expect("utf8"),
         ],
         &repo(),
     );
     ok(&o);
+    // `run --rrd` saves a copy of the log stage's recording.
+    assert_eq!(
+        std::fs::read(&copy).expect("copy"),
+        std::fs::read(out.join("paper.rrd")).expect("rrd")
+    );
     let table = String::from_utf8_lossy(&o.stdout);
     assert!(
         table.contains("[yes] the TMD splits the 9.8 Hz fundamental"),
@@ -341,6 +349,27 @@ fn pipeline_errors_name_the_file_the_stage_and_the_fix() {
         e.contains("bad.toml") && e.contains("stage 1") && e.contains("ghost"),
         "{e}"
     );
+    // A run used before the stage that defines it.
+    std::fs::write(
+        &p,
+        "name = \"bad\"\n[[stage]]\nkind = \"analyze\"\nruns = [\"a\"]\n[[stage]]\nkind = \"simulate\"\nid = \"a\"\n",
+    )
+    .expect("w");
+    let e = String::from_utf8_lossy(&spanlab(&["run", p.to_str().expect("utf8")], &dir).stderr)
+        .to_string();
+    assert!(
+        e.contains("stage 1") && e.contains("no earlier simulate or load stage"),
+        "{e}"
+    );
+    // Recording flags on a pipeline without a log stage.
+    std::fs::write(
+        &p,
+        "name = \"bad\"\n[[stage]]\nkind = \"simulate\"\nid = \"a\"\n",
+    )
+    .expect("w");
+    let o = spanlab(&["run", p.to_str().expect("utf8"), "--rrd", "x.rrd"], &dir);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("kind = \"log\""));
     std::fs::write(
         &p,
         "name = \"bad\"\n[[stage]]\nkind = \"simulate\"\nid = \"a\"\nspeed = 3\n",

@@ -144,11 +144,7 @@ impl WorkspaceConfig {
             ));
         }
         for (j, t) in self.tmds.iter().enumerate() {
-            let f = t.frequency_hz.unwrap_or_else(|| {
-                t.stiffness_n_per_m.map_or(0.0, |k| {
-                    (k / t.mass_kg).sqrt() / (2.0 * std::f64::consts::PI)
-                })
-            });
+            let f = t.omega_rad_per_s() / (2.0 * std::f64::consts::PI);
             if f >= nyquist {
                 return Err(format!(
                     "tmds.{j} ({}) is tuned to {f:.1} Hz, at or above the Nyquist frequency \

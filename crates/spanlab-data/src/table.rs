@@ -163,16 +163,14 @@ pub fn read_table(path: &Path) -> Result<DataFrame, DataError> {
         path: path.to_path_buf(),
         message: m,
     };
-    let file = std::fs::File::open(path).map_err(|e| fail(format!("cannot open ({e})")))?;
     match path.extension().and_then(|e| e.to_str()) {
         // polars-parquet 0.55 panics on some corrupted metadata and can abort the process
         // on corrupted page headers (found by the fuzz tests): check the file's structure
         // first, contain any panic, and report a corrupt file instead.
         Some("parquet") => {
-            let bytes = std::fs::read(path).map_err(|e| fail(format!("cannot read ({e})")))?;
+            let bytes = std::fs::read(path).map_err(|e| fail(format!("cannot open ({e})")))?;
             crate::parquet_check::check(&bytes)
                 .map_err(|e| fail(format!("the Parquet file is corrupt: {e}; re-export it")))?;
-            drop(file);
             std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
                 ParquetReader::new(std::io::Cursor::new(bytes)).finish()
             }))
@@ -184,9 +182,12 @@ pub fn read_table(path: &Path) -> Result<DataFrame, DataError> {
             })?
             .map_err(|e| fail(e.to_string()))
         }
-        Some("csv") => CsvReader::new(file)
-            .finish()
-            .map_err(|e| fail(e.to_string())),
+        Some("csv") => {
+            let file = std::fs::File::open(path).map_err(|e| fail(format!("cannot open ({e})")))?;
+            CsvReader::new(file)
+                .finish()
+                .map_err(|e| fail(e.to_string()))
+        }
         _ => Err(fail("unknown table format: .parquet or .csv".into())),
     }
 }

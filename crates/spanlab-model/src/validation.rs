@@ -107,14 +107,14 @@ pub fn static_midspan_m(s: &Scenario) -> f64 {
     p * s.beam.length_m.powi(3) / (48.0 * s.beam.youngs_modulus_pa * s.beam.second_moment_m4)
 }
 
-/// Bare-beam frequencies against f_n = (nπ/L)² √(EI/ρA) / 2π, modes 1 and 2.
+/// Bare-beam frequencies against f_n = (nπ/L)² √(EI/ρA) / 2π, modes 1 to 4.
 pub fn bare_frequencies() -> Result<Vec<Check>, ModelError> {
     let mut s = Scenario::default();
-    s.beam.modes = 2;
+    s.beam.modes = 4;
     let got = frozen_modes(&s, None, false)?;
     let b = &s.beam;
     let c = (b.youngs_modulus_pa * b.second_moment_m4 / (b.density_kg_per_m3 * b.area_m2)).sqrt();
-    Ok((0..2)
+    Ok((0..4)
         .map(|i| {
             let want = ((i + 1) as f64 * PI / b.length_m).powi(2) * c / (2.0 * PI);
             Check::new(
@@ -162,6 +162,14 @@ pub fn two_dof_invariants() -> Result<Vec<Check>, ModelError> {
             lo * lo + hi * hi,
             1e-9 * sum2,
         ),
+        Check::new(
+            "TMD modal mass ratio μ_m = m φ₁(x_t)²",
+            "27.8 kg at 2.70 m on the 116 kg span: 0.47",
+            "",
+            0.47,
+            mu,
+            0.01,
+        ),
     ])
 }
 
@@ -207,11 +215,17 @@ pub fn influence_line() -> Result<Check, ModelError> {
     let p = s.moving_mass.mass_kg * s.moving_mass.gravity_m_per_s2;
     let w = &r.stations[0].displacement_m;
     let mut worst: f64 = 0.0;
+    let mut compared = 0;
     for (k, &x) in r.mass_position_m.iter().enumerate() {
         if x > 0.5 && x <= l / 2.0 {
             let want = p * x * (3.0 * l * l - 4.0 * x * x) / (48.0 * ei);
             worst = worst.max((w[k] - want).abs());
+            compared += 1;
         }
+    }
+    if compared < 10 {
+        // Too few positions compared to mean anything: the check fails.
+        worst = f64::NAN;
     }
     Ok(Check::new(
         "slow force: midspan deflection",
@@ -254,43 +268,77 @@ pub fn one_mode_closed_form() -> Result<Check, ModelError> {
     ))
 }
 
-/// The peak dynamic amplification of midspan deflection over α (Frýba: 1.74 near 0.62).
-pub fn fryba_peak() -> Result<Check, ModelError> {
-    let mut best: f64 = 0.0;
-    for a in [0.55, 0.6, 0.62, 0.65, 0.7] {
+/// The peak dynamic amplification of midspan deflection over α, and where it peaks
+/// (Frýba: 1.74 near α = 0.62).
+pub fn fryba_peak() -> Result<Vec<Check>, ModelError> {
+    let (mut best, mut at) = (0.0f64, f64::NAN);
+    for a in [0.45, 0.55, 0.6, 0.62, 0.65, 0.7, 0.8] {
         let s = moving_force(3, a, 2e-5)?;
         let r = simulate(&s, &SolverOptions::default())?;
-        best = best.max(peak(&r.stations[0].displacement_m) / static_midspan_m(&s));
+        let daf = peak(&r.stations[0].displacement_m) / static_midspan_m(&s);
+        if daf > best {
+            (best, at) = (daf, a);
+        }
     }
-    Ok(Check::new(
-        "moving force: peak amplification",
-        "Frýba: 1.74 near α = 0.62",
-        "",
-        1.74,
-        best,
-        0.03,
-    ))
+    Ok(vec![
+        Check::new(
+            "moving force: peak amplification",
+            "Frýba: 1.74",
+            "",
+            1.745,
+            best,
+            0.025,
+        ),
+        Check::new(
+            "moving force: α at the peak",
+            "Frýba: near α = 0.62 (of 0.45 to 0.8)",
+            "",
+            0.625,
+            at,
+            0.075,
+        ),
+    ])
 }
 
-/// At α = 1/3 the one-mode free vibration after the crossing cancels (Frýba).
-pub fn one_third_cancellation() -> Result<Check, ModelError> {
-    let s = moving_force(1, 1.0 / 3.0, 1e-4)?;
-    let r = simulate(&s, &SolverOptions::default())?;
-    let tail: Vec<f64> = r
-        .time_s
-        .iter()
-        .zip(&r.stations[0].displacement_m)
-        .filter(|(t, _)| **t > r.crossing_time_s)
-        .map(|(_, w)| *w)
-        .collect();
-    Ok(Check::new(
-        "moving force α = 1/3: residual vibration",
-        "Frýba: cancels exactly, / static deflection",
-        "rel.",
-        0.0,
-        peak(&tail) / static_midspan_m(&s),
-        1e-5,
-    ))
+/// The one-mode free vibration left after the crossing, against its closed form
+/// 2α |cos(π/2α)| / (1 − α²) of the one-mode static deflection: it cancels at α = 1/3 (Frýba), and
+/// at α = 0.4 (the control) it does not.
+pub fn one_third_cancellation() -> Result<Vec<Check>, ModelError> {
+    let residual = |alpha: f64| -> Result<f64, ModelError> {
+        let s = moving_force(1, alpha, 1e-4)?;
+        let r = simulate(&s, &SolverOptions::default())?;
+        let tail: Vec<f64> = r
+            .time_s
+            .iter()
+            .zip(&r.stations[0].displacement_m)
+            .filter(|(t, _)| **t > r.crossing_time_s)
+            .map(|(_, w)| *w)
+            .collect();
+        // Relative to the one-mode static deflection 2P/(ρAL ω₁²) (PL³/48.7EI).
+        let omega = System::new(&s)?.modes.omega_rad_per_s()[0];
+        let st1 = 2.0 * s.moving_mass.mass_kg * s.moving_mass.gravity_m_per_s2
+            / (s.beam.density_kg_per_m3 * s.beam.area_m2 * s.beam.length_m * omega * omega);
+        Ok(peak(&tail) / st1)
+    };
+    let closed = |a: f64| 2.0 * a * (PI / (2.0 * a)).cos().abs() / (1.0 - a * a);
+    Ok(vec![
+        Check::new(
+            "moving force α = 1/3: residual vibration",
+            "Frýba: cancels exactly, / one-mode static deflection",
+            "rel.",
+            0.0,
+            residual(1.0 / 3.0)?,
+            1e-5,
+        ),
+        Check::new(
+            "moving force α = 0.4: residual vibration",
+            "closed form 2α|cos(π/2α)|/(1−α²), one mode",
+            "rel.",
+            closed(0.4),
+            residual(0.4)?,
+            1e-3 * closed(0.4),
+        ),
+    ])
 }
 
 /// The undamped free beam–TMD system conserves ½q̇ᵀMq̇ + ½qᵀKq, for each solver.
@@ -353,6 +401,17 @@ pub fn solver_agreement() -> Result<Vec<Check>, ModelError> {
             "rel.",
             0.0,
             rel_acc_diff(&zoh, &paper),
+            1e-9,
+        ),
+        Check::new(
+            "zoh against paper (Talbot), q₁",
+            "the same frozen steps, |Δq| / peak",
+            "rel.",
+            0.0,
+            {
+                let (a, b) = (zoh.dof_series(&zoh.q, 0), paper.dof_series(&paper.q, 0));
+                max_diff(&a, &b) / peak(&a)
+            },
             1e-9,
         ),
         Check::new(
@@ -426,8 +485,8 @@ pub fn all_checks() -> Result<Vec<Check>, ModelError> {
     out.extend(paper_split()?);
     out.push(influence_line()?);
     out.push(one_mode_closed_form()?);
-    out.push(fryba_peak()?);
-    out.push(one_third_cancellation()?);
+    out.extend(fryba_peak()?);
+    out.extend(one_third_cancellation()?);
     out.extend(energy_conservation()?);
     out.extend(solver_agreement()?);
     out.push(tmd_energy_balance()?);

@@ -44,10 +44,8 @@ fn moving_force_history_matches_the_one_mode_closed_form() {
 
 #[test]
 fn moving_force_amplification_peaks_near_1_74_and_cancels_at_alpha_one_third() {
-    assert_passes(vec![
-        validation::fryba_peak().expect("run"),
-        validation::one_third_cancellation().expect("run"),
-    ]);
+    assert_passes(validation::fryba_peak().expect("run"));
+    assert_passes(validation::one_third_cancellation().expect("run"));
 }
 
 #[test]

@@ -4,7 +4,7 @@
 //!
 //! | entity path | what | archetype |
 //! |---|---|---|
-//! | `{run}/structure/beam/deflected` | deflected shape per frame (≥ 30 frames/s), exaggeration in its label | `LineStrips3D` |
+//! | `{run}/structure/beam/deflected` | deflected shape per frame (≥ 30 frames/s); the exaggeration is in the view's title | `LineStrips3D` |
 //! | `{run}/structure/{supports, beam/undeformed}` | pin and roller, the undeformed axis | `LineStrips3D` (static) |
 //! | `{run}/structure/moving_mass` | the mass on the deflected beam | `Boxes3D` |
 //! | `{run}/structure/tmds/{name}/{mass, spring}` | each TMD hanging under the beam | `Boxes3D`, `LineStrips3D` |
@@ -19,7 +19,8 @@
 //!
 //! Everything is on the `time` timeline in seconds from the start of the record (t = 0 when
 //! the mass enters the span); whole arrays go out with `send_columns`. `{run}` is empty for
-//! a single run and `/runs/{id}` in a pipeline's recording.
+//! a single run, `/runs/{id}` in a pipeline's recording and `/records/{id}` for several
+//! analysed files.
 
 pub mod identification;
 pub mod inspect;

@@ -1,4 +1,4 @@
-//! The 3D view: the beam's deflected shape (exaggerated, the factor in its label), the
+//! The 3D view: the beam's deflected shape (exaggerated; the factor goes in the view's title), the
 //! supports, the moving mass, each TMD as a mass on a spring, and the stations.
 //!
 //! Coordinates: x along the span from the support where the mass enters, z up, in metres;
@@ -65,11 +65,11 @@ pub struct SceneSummary {
     pub frames: usize,
     /// The exaggeration used.
     pub exaggeration: f64,
-    /// Peak deflection of the span over the record in metres.
+    /// Peak deflection of the span over the animation frames, in metres.
     pub peak_deflection_m: f64,
 }
 
-/// Logs the 3D scene of one simulated crossing under `prefix` (e.g. `""` or `runs/no_tmd`).
+/// Logs the 3D scene of one simulated crossing under `prefix` (e.g. `""` or `/runs/no_tmd`).
 pub fn log_scene(
     rec: &RecordingStream,
     prefix: &str,

@@ -199,9 +199,20 @@ impl Recorder {
         let flushed = rec.flush_with_timeout(Duration::from_secs(20));
         rec.disconnect();
         drop(rec);
+        let mut stream_error = stream_error;
+        // A flush failure with a live viewer attached is the viewer's (the file sink
+        // flushes to disk); without one it is the file's.
+        let file_flush_error = match (flushed, &streamed_to) {
+            (Err(e), Some(url)) => {
+                stream_error.get_or_insert(format!("streaming to {url} did not finish: {e}"));
+                None
+            }
+            (Err(e), None) => Some(e),
+            (Ok(()), _) => None,
+        };
         let rrd = match file {
             Some((tmp, path)) => {
-                if let Err(e) = flushed {
+                if let Some(e) = file_flush_error {
                     let _ = std::fs::remove_file(&tmp);
                     return Err(RerunError::File {
                         path,

@@ -82,6 +82,9 @@ impl PixelMap {
 
 /// Round tick spacing for a span: 1, 2 or 5 × 10ᵏ giving 4 to 10 ticks.
 fn tick_step(span: f64) -> f64 {
+    if !(span.is_finite() && span > 0.0) {
+        return 1.0;
+    }
     let raw = span / 6.0;
     let decade = 10f64.powf(raw.log10().floor());
     let m = raw / decade;
@@ -347,6 +350,7 @@ mod tests {
         assert_eq!(tick_step(17.7), 2.0);
         assert_eq!(tick_step(50.0), 10.0);
         assert_eq!(tick_step(185.0), 20.0);
+        assert_eq!(tick_step(0.0), 1.0);
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! The summary recording of a sweep: per case (on the `case` sequence timeline) the split
 //! score, the decision, the label and the split frequencies, and the confusion matrix.
 
-use rerun::{RecordingStream, Scalars, SeriesLines, SeriesPoints, TextDocument, TimeColumn};
+use rerun::{RecordingStream, Scalars, SeriesPoints, TextDocument, TimeColumn};
 
 use crate::{RerunError, palette};
 
@@ -64,21 +64,14 @@ impl Confusion {
 /// Logs the sweep summary under `/sweep`.
 pub fn log_sweep_summary(rec: &RecordingStream, points: &[SweepPoint]) -> Result<(), RerunError> {
     let cases = || TimeColumn::new_sequence(CASE_TIMELINE, points.iter().map(|p| p.case));
-    let series = |path: &str, name: &str, color, values: Vec<f64>, as_points: bool| {
-        if as_points {
-            rec.log_static(
-                path,
-                &SeriesPoints::new()
-                    .with_names([name])
-                    .with_colors([color])
-                    .with_marker_sizes([2.0f32]),
-            )?;
-        } else {
-            rec.log_static(
-                path,
-                &SeriesLines::new().with_names([name]).with_colors([color]),
-            )?;
-        }
+    let series = |path: &str, name: &str, color, values: Vec<f64>| {
+        rec.log_static(
+            path,
+            &SeriesPoints::new()
+                .with_names([name])
+                .with_colors([color])
+                .with_marker_sizes([2.0f32]),
+        )?;
         rec.send_columns(
             path,
             [cases()],
@@ -91,7 +84,6 @@ pub fn log_sweep_summary(rec: &RecordingStream, points: &[SweepPoint]) -> Result
         "split score",
         palette::BEAM,
         points.iter().map(|p| p.score).collect(),
-        true,
     )?;
     series(
         "/sweep/score/label",
@@ -101,7 +93,15 @@ pub fn log_sweep_summary(rec: &RecordingStream, points: &[SweepPoint]) -> Result
             .iter()
             .map(|p| p.tmd_present.map_or(f64::NAN, |b| f64::from(u8::from(b))))
             .collect(),
-        true,
+    )?;
+    series(
+        "/sweep/score/detected",
+        "decision: TMD detected (1) / not (0)",
+        palette::MASS,
+        points
+            .iter()
+            .map(|p| f64::from(u8::from(p.tmd_detected)))
+            .collect(),
     )?;
     series(
         "/sweep/frequencies/f_low_hz",
@@ -111,7 +111,6 @@ pub fn log_sweep_summary(rec: &RecordingStream, points: &[SweepPoint]) -> Result
             .iter()
             .map(|p| p.f_low_hz.unwrap_or(f64::NAN))
             .collect(),
-        true,
     )?;
     series(
         "/sweep/frequencies/f_high_hz",
@@ -121,20 +120,26 @@ pub fn log_sweep_summary(rec: &RecordingStream, points: &[SweepPoint]) -> Result
             .iter()
             .map(|p| p.f_high_hz.unwrap_or(f64::NAN))
             .collect(),
-        true,
     )?;
     let c = Confusion::of(points);
     rec.log_static(
         "/sweep/summary",
         &TextDocument::from_markdown(format!(
             "## Sweep: {} channel rows\n\n| | detected | not detected |\n|---|---|---|\n\
-             | **TMD present** | {} | {} |\n| **no TMD** | {} | {} |\n\nAccuracy {:.2} % over the labelled rows.",
+             | **TMD present** | {} | {} |\n| **no TMD** | {} | {} |\n\n{}",
             points.len(),
             c.true_positive,
             c.false_negative,
             c.false_positive,
             c.true_negative,
-            100.0 * c.accuracy()
+            if c.accuracy().is_nan() {
+                "No row is labelled.".to_string()
+            } else {
+                format!(
+                    "Accuracy {:.2} % over the labelled rows.",
+                    100.0 * c.accuracy()
+                )
+            }
         )),
     )?;
     Ok(())

@@ -24,7 +24,8 @@ pub fn sinks(a: &RecordingArgs) -> Sinks {
 
 /// Opens a recording on `sinks`, lets `log` fill it (returning its layout), sends the
 /// layout and finishes. Returns None when no sink was asked for. A viewer that could not be
-/// reached is reported as an error after the file (if any) is complete.
+/// reached is reported in [`Finished::stream_error`]; [`check_streamed`] turns it into the
+/// command's error once every output is complete.
 pub fn record(
     ctx: &Context,
     sinks: &Sinks,

@@ -33,8 +33,8 @@ pub fn run(ctx: &Context, a: &SweepArgs) -> Result<()> {
     run_summary(ctx, a).map(|_| ())
 }
 
-/// Runs the sweep and returns its deterministic summary (counts, detection against the
-/// labels, the feature file).
+/// Runs the sweep and returns its deterministic summary (counts, and the detection against
+/// the labels).
 pub fn run_summary(ctx: &Context, a: &SweepArgs) -> Result<serde_json::Value> {
     let mut cfg: SweepConfig = match &a.spec {
         Some(p) => {

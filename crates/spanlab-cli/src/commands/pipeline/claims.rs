@@ -80,8 +80,8 @@ fn paper(ctx: &Context, runs: &[Run], st: &ReportStage) -> Result<Value> {
             "{} and {} Hz in the PSD at {ch} (frozen modes {:.2} and {:.2} Hz)",
             lo.map_or("–".into(), |v| format!("{v:.2}")),
             hi.map_or("–".into(), |v| format!("{v:.2}")),
-            frozen.frequencies_hz[0],
-            frozen.frequencies_hz[1]
+            frozen.frequencies_hz.first().copied().unwrap_or(f64::NAN),
+            frozen.frequencies_hz.get(1).copied().unwrap_or(f64::NAN)
         ),
         yes(ok),
     ));
@@ -159,7 +159,14 @@ fn paper(ctx: &Context, runs: &[Run], st: &ReportStage) -> Result<Value> {
     };
     let (e1, e2, e4) = (err_at(1.0)?, err_at(2.0)?, err_at(4.0)?);
     rows.push(row(
-        "the paper's frozen-time scheme (Algorithm A1) at dt = 1/128 s",
+        &format!("the paper's frozen-time scheme (Algorithm A1) at dt = {}", {
+            let rate = 1.0 / s.time.dt_s;
+            if (rate - rate.round()).abs() < 1e-9 {
+                format!("1/{} s", rate.round())
+            } else {
+                format!("{} s", s.time.dt_s)
+            }
+        }),
         "used as the solution",
         format!(
             "accelerations {:.0} % of their peak off the converged solution; halving dt divides the error by {:.2}, then {:.2}: first order",

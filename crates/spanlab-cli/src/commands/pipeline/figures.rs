@@ -29,7 +29,7 @@ fn size(spec: &FigureSpec) -> (u32, u32) {
     (width, 300 * rows + 60)
 }
 
-fn lines(runs: &[Run], spec: &FigureSpec) -> Result<Figure> {
+fn lines(runs: &[Run], spec: &FigureSpec, f_max_hz: f64) -> Result<Figure> {
     let mut panels = Vec::new();
     for p in &spec.panels {
         let mut series = Vec::new();
@@ -56,7 +56,7 @@ fn lines(runs: &[Run], spec: &FigureSpec) -> Result<Figure> {
                     }
                 }
                 FigureKind::Energy => {
-                    let (s, resp) = r.sim.as_ref().ok_or_else(|| {
+                    let (_, resp) = r.sim.as_ref().ok_or_else(|| {
                         anyhow!("energy panel `{}`: run `{id}` is not simulated", p.title)
                     })?;
                     let t = resp.tmds.first().ok_or_else(|| {
@@ -65,7 +65,6 @@ fn lines(runs: &[Run], spec: &FigureSpec) -> Result<Figure> {
                     let absorbed: Vec<f64> = t.energy_flow_j.iter().map(|e| -1e6 * e).collect();
                     series.push(Series::new(r.title.clone(), resp.time_s.clone(), absorbed));
                     markers.push((resp.crossing_time_s, "mass leaves".into()));
-                    let _ = s;
                 }
                 FigureKind::Spectrogram => unreachable!("drawn as heat maps"),
             }
@@ -77,7 +76,7 @@ fn lines(runs: &[Run], spec: &FigureSpec) -> Result<Figure> {
             _ => ("time [s]", "energy absorbed by the TMD, −E(t) [µJ]"),
         };
         let x_range = match spec.kind {
-            FigureKind::Psd => Some((0.0, spec.f_max_hz.unwrap_or(50.0))),
+            FigureKind::Psd => Some((0.0, spec.f_max_hz.unwrap_or(f_max_hz))),
             _ => spec.t_range_s.map(|[a, b]| (a, b)),
         };
         panels.push(Panel {
@@ -98,7 +97,7 @@ fn lines(runs: &[Run], spec: &FigureSpec) -> Result<Figure> {
     })
 }
 
-fn heat(runs: &[Run], spec: &FigureSpec) -> Result<Vec<HeatPanel>> {
+fn heat(runs: &[Run], spec: &FigureSpec, f_max_hz: f64) -> Result<Vec<HeatPanel>> {
     let mut out = Vec::new();
     for p in &spec.panels {
         let id = p
@@ -149,7 +148,7 @@ fn heat(runs: &[Run], spec: &FigureSpec) -> Result<Vec<HeatPanel>> {
             times_s: s.times_s.clone(),
             freqs_hz: s.freqs_hz.clone(),
             values_db: s.to_db(),
-            f_max_hz: spec.f_max_hz.unwrap_or(50.0).min(0.45 * c.fs_hz),
+            f_max_hz: spec.f_max_hz.unwrap_or(f_max_hz).min(0.45 * c.fs_hz),
             range_db: 60.0,
             overlays,
         });
@@ -157,14 +156,15 @@ fn heat(runs: &[Run], spec: &FigureSpec) -> Result<Vec<HeatPanel>> {
     Ok(out)
 }
 
-/// Draws one figure to `path`.
-pub fn draw(runs: &[Run], spec: &FigureSpec, path: &Path) -> Result<()> {
+/// Draws one figure to `path`; `f_max_hz` (the `[analysis]` band's top) is the default
+/// upper frequency of PSDs and spectrograms.
+pub fn draw(runs: &[Run], spec: &FigureSpec, f_max_hz: f64, path: &Path) -> Result<()> {
     match spec.kind {
         FigureKind::Spectrogram => {
-            let panels = heat(runs, spec)?;
+            let panels = heat(runs, spec, f_max_hz)?;
             draw_heatmaps(&spec.title, &panels, spec.columns, size(spec), path)?;
         }
-        _ => draw_lines(&lines(runs, spec)?, path)?,
+        _ => draw_lines(&lines(runs, spec, f_max_hz)?, path)?,
     }
     Ok(())
 }

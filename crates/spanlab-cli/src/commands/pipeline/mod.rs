@@ -265,25 +265,30 @@ fn sensor_stage(ctx: &Context, runs: &mut [Run], st: &spec::SensorStage) -> Resu
     if let Some(s) = st.seed {
         model.seed = s;
     }
-    for (k, run) in select_mut(runs, &st.runs).into_iter().enumerate() {
+    for (k, run) in runs.iter_mut().enumerate() {
+        if !(st.runs.is_empty() || st.runs.contains(&run.id)) {
+            continue;
+        }
         let fs_in = run.fs_hz;
         for (i, ch) in run.channels.iter_mut().enumerate() {
             ch.2 = model
-                .measure(&ch.2, fs_in, (k * 64 + i) as u64)
+                .measure(&ch.2, fs_in, ((k as u64) << 16) + i as u64)
                 .with_context(|| format!("sensor stage on run `{}`", run.id))?;
         }
         run.fs_hz = model.sample_rate_hz;
         run.analysis = None;
+        run.identification = None;
     }
     Ok(())
 }
 
 fn identify_stage(ctx: &Context, runs: &mut [Run], st: &spec::IdentifyStage) -> Result<()> {
+    let base = ctx.cfg.identify_config()?;
     for run in select_mut(runs, &st.runs) {
         let cfg = spanlab_identify::IdentifyConfig {
             f0_hz: run.f0_hz,
             tail_s: run.tail_s,
-            ..ctx.cfg.identify_config()?
+            ..base.clone()
         };
         let beam: Vec<(&str, &[f64])> = run
             .channels
@@ -323,6 +328,8 @@ fn log_stage(
     file: &Path,
     extra: Option<&crate::args::RecordingArgs>,
 ) -> Result<Option<spanlab_rerun::Finished>> {
+    // The stage's file, and the live viewer of `run --connect/--spawn`; `run --rrd` gets a
+    // copy of the finished file (see `copy_atomic`).
     let mut sinks = extra.map(super::record::sinks).unwrap_or_default();
     sinks.rrd = Some(file.to_path_buf());
     let chosen = select(runs, &st.runs);
@@ -360,6 +367,12 @@ fn log_stage(
             Ok(spanlab_rerun::Layout::Runs(layouts))
         },
     )
+}
+
+/// Copies a finished file to `to` through a temporary beside it.
+fn copy_atomic(from: &Path, to: &Path) -> Result<()> {
+    let bytes = std::fs::read(from).with_context(|| format!("reading {}", from.display()))?;
+    write_atomic(to, |w| Ok(w.write_all(&bytes)?))
 }
 
 /// JSON of one run for the summary.
@@ -454,6 +467,15 @@ pub fn run(ctx: &Context, a: &RunArgs) -> Result<()> {
     let mut recordings = Vec::new();
     let mut report: Option<(spec::ReportStage, Value)> = None;
     let mut extra_recording = Some(&a.recording);
+    if !super::record::sinks(&a.recording).is_empty()
+        && !p.stages.iter().any(|s| matches!(s, Stage::Log(_)))
+    {
+        bail!(
+            "{}: --rrd, --connect and --spawn record the pipeline's log stage, and it has none: \
+             add a [[stage]] with kind = \"log\"",
+            a.pipeline.display()
+        );
+    }
     let mut sweeps: Vec<Value> = Vec::new();
     for (i, stage) in p.stages.iter().enumerate() {
         let what = |s: &Stage| {
@@ -492,12 +514,17 @@ pub fn run(ctx: &Context, a: &RunArgs) -> Result<()> {
                 }
                 Stage::Identify(st) => identify_stage(ctx, &mut runs, st)?,
                 Stage::Features(st) => {
-                    let chosen = select(&runs, &st.runs);
-                    let rows = super::features::rows(
-                        &as_inputs(&chosen),
-                        &ctx.cfg.identify_config()?,
-                        None,
-                    )?;
+                    let base_cfg = ctx.cfg.identify_config()?;
+                    let mut rows = Vec::new();
+                    for r in select(&runs, &st.runs) {
+                        // Each run's own f_s and tail (a measured structure's, say).
+                        let cfg = spanlab_identify::IdentifyConfig {
+                            f0_hz: r.f0_hz,
+                            tail_s: r.tail_s,
+                            ..base_cfg.clone()
+                        };
+                        rows.extend(super::features::rows(&as_inputs(&[r]), &cfg, None)?);
+                    }
                     super::features::write(&rows, &out.join(&st.file))?;
                     outputs.add("features", &st.file);
                 }
@@ -525,14 +552,20 @@ pub fn run(ctx: &Context, a: &RunArgs) -> Result<()> {
                     outputs.add("rrd", &st.dir.join("sweep.rrd"));
                 }
                 Stage::Log(st) => {
-                    let done =
-                        log_stage(ctx, &runs, st, &out.join(&st.file), extra_recording.take())?;
+                    let extra = extra_recording.take();
+                    let file = out.join(&st.file);
+                    let done = log_stage(ctx, &runs, st, &file, extra)?;
                     outputs.add("rrd", &st.file);
+                    if let Some(copy) = extra.and_then(|r| r.rrd.as_ref()) {
+                        copy_atomic(&file, copy)?;
+                        ctx.log
+                            .info(format!("copied the recording to {}", copy.display()));
+                    }
                     recordings.push(done);
                 }
                 Stage::Figures(st) => {
                     for f in &st.figures {
-                        figures::draw(&runs, f, &out.join(&f.file))
+                        figures::draw(&runs, f, ctx.cfg.analysis.f_max_hz, &out.join(&f.file))
                             .with_context(|| format!("figure {}", f.file.display()))?;
                         outputs.add("figures", &f.file);
                     }

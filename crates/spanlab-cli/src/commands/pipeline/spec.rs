@@ -298,30 +298,8 @@ pub fn read(path: &Path) -> Result<Pipeline> {
             path.display()
         );
     }
+    // Runs are defined by simulate and load stages; a stage may use only runs defined before it.
     let mut ids = std::collections::BTreeSet::new();
-    for (i, s) in p.stages.iter().enumerate() {
-        let id = match s {
-            Stage::Simulate(s) => Some(&s.id),
-            Stage::Load(s) => Some(&s.id),
-            _ => None,
-        };
-        if let Some(id) = id {
-            if id.is_empty() || id.contains(['/', ' ']) {
-                bail!(
-                    "{}: stage {} has id `{id}`: use letters, digits and _ only",
-                    path.display(),
-                    i + 1
-                );
-            }
-            if !ids.insert(id.clone()) {
-                bail!(
-                    "{}: stage {} repeats the run id `{id}`: ids must be unique",
-                    path.display(),
-                    i + 1
-                );
-            }
-        }
-    }
     for (i, s) in p.stages.iter().enumerate() {
         let sel: Vec<&String> = match s {
             Stage::Sensor(x) => x.runs.iter().collect(),
@@ -340,10 +318,35 @@ pub fn read(path: &Path) -> Result<Pipeline> {
         for r in sel {
             if !ids.contains(r) {
                 bail!(
-                    "{}: stage {} refers to the run `{r}`, which no simulate or load stage defines (runs: {})",
+                    "{}: stage {} refers to the run `{r}`, which no earlier simulate or load stage defines (runs so far: {})",
                     path.display(),
                     i + 1,
                     ids.iter().cloned().collect::<Vec<_>>().join(", ")
+                );
+            }
+        }
+        let id = match s {
+            Stage::Simulate(s) => Some(&s.id),
+            Stage::Load(s) => Some(&s.id),
+            _ => None,
+        };
+        if let Some(id) = id {
+            if id.is_empty()
+                || !id
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+            {
+                bail!(
+                    "{}: stage {} has id `{id}`: use letters, digits, - and _ only",
+                    path.display(),
+                    i + 1
+                );
+            }
+            if !ids.insert(id.clone()) {
+                bail!(
+                    "{}: stage {} repeats the run id `{id}`: ids must be unique",
+                    path.display(),
+                    i + 1
                 );
             }
         }
