@@ -6,6 +6,32 @@ use spanlab_model::TmdResponse;
 
 use crate::{RerunError, TIMELINE, palette};
 
+/// Logs one series as a single column: `values[k]` at `times_s[k]` seconds, drawn as a
+/// line of `width_px` named `name`.
+pub fn log_scalars_at(
+    rec: &RecordingStream,
+    path: &str,
+    name: &str,
+    color: Color,
+    width_px: f32,
+    times_s: impl IntoIterator<Item = f64>,
+    values: impl IntoIterator<Item = f64>,
+) -> Result<(), RerunError> {
+    rec.log_static(
+        path,
+        &SeriesLines::new()
+            .with_names([name])
+            .with_colors([color])
+            .with_widths([width_px]),
+    )?;
+    rec.send_columns(
+        path,
+        [TimeColumn::new_duration_secs(TIMELINE, times_s)],
+        Scalars::new(values).columns_of_unit_batches()?,
+    )?;
+    Ok(())
+}
+
 /// Logs one series as a single column: `values` at `t0_s + k / fs_hz`.
 pub fn log_series(
     rec: &RecordingStream,
@@ -16,22 +42,15 @@ pub fn log_series(
     fs_hz: f64,
     values: &[f64],
 ) -> Result<(), RerunError> {
-    rec.log_static(
+    log_scalars_at(
+        rec,
         path,
-        &SeriesLines::new()
-            .with_names([name])
-            .with_colors([color])
-            .with_widths([1.0f32]),
-    )?;
-    rec.send_columns(
-        path,
-        [TimeColumn::new_duration_secs(
-            TIMELINE,
-            (0..values.len()).map(|k| t0_s + k as f64 / fs_hz),
-        )],
-        Scalars::new(values.iter().copied()).columns_of_unit_batches()?,
-    )?;
-    Ok(())
+        name,
+        color,
+        1.0,
+        (0..values.len()).map(|k| t0_s + k as f64 / fs_hz),
+        values.iter().copied(),
+    )
 }
 
 /// One acceleration channel for the sensors view.

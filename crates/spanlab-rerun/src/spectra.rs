@@ -10,8 +10,7 @@
 //! frequency in Hz.
 
 use rerun::{
-    BarChart, Color, Image, LineStrips2D, Points2D, RecordingStream, Scalars, SeriesLines,
-    TextDocument, TimeColumn,
+    BarChart, Color, Image, LineStrips2D, Points2D, RecordingStream, TextDocument, TimeColumn,
 };
 use spanlab_identify::ChannelAnalysis;
 
@@ -320,25 +319,13 @@ fn log_track(
     freqs_hz: &[f64],
     color: Color,
 ) -> Result<(), RerunError> {
-    rec.log_static(
-        path,
-        &SeriesLines::new()
-            .with_names([name])
-            .with_colors([color])
-            .with_widths([2.0f32]),
-    )?;
     let (t, f): (Vec<f64>, Vec<f64>) = times_s
         .iter()
         .zip(freqs_hz)
         .filter(|(_, f)| f.is_finite())
         .map(|(t, f)| (*t, *f))
         .unzip();
-    rec.send_columns(
-        path,
-        [TimeColumn::new_duration_secs(TIMELINE, t)],
-        Scalars::new(f).columns_of_unit_batches()?,
-    )?;
-    Ok(())
+    crate::series::log_scalars_at(rec, path, name, color, 2.0, t, f)
 }
 
 #[cfg(test)]
