@@ -188,14 +188,14 @@ impl Recorder {
     }
 
     /// Flushes every sink, closes the file and renames it to its final name.
-    pub fn finish(self) -> Result<Finished, RerunError> {
-        let Self {
-            rec,
-            file,
-            streamed_to,
-            stream_error,
-            started,
-        } = self;
+    pub fn finish(mut self) -> Result<Finished, RerunError> {
+        // Take what finishing needs; the emptied recorder then drops without side effects.
+        let file = self.file.take();
+        let streamed_to = self.streamed_to.take();
+        let stream_error = self.stream_error.take();
+        let started = self.started;
+        let rec = self.rec.clone();
+        drop(self);
         let flushed = rec.flush_with_timeout(Duration::from_secs(20));
         rec.disconnect();
         drop(rec);
@@ -239,10 +239,17 @@ impl Recorder {
         })
     }
 
-    /// Abandons the recording: the temporary file, if any, is removed and nothing is renamed.
+    /// Abandons the recording: the temporary file, if any, is removed and nothing is renamed
+    /// (as when a recorder is dropped unfinished, e.g. on a panic).
     pub fn abandon(self) {
-        self.rec.disconnect();
-        if let Some((tmp, _)) = &self.file {
+        drop(self);
+    }
+}
+
+impl Drop for Recorder {
+    fn drop(&mut self) {
+        if let Some((tmp, _)) = self.file.take() {
+            self.rec.disconnect();
             let _ = std::fs::remove_file(tmp);
         }
     }

@@ -237,6 +237,23 @@ fn a_failed_run_leaves_no_file_under_the_final_name() {
     assert!(!path.exists());
     let leftovers: Vec<_> = std::fs::read_dir(&dir).expect("dir").collect();
     assert!(leftovers.is_empty(), "{leftovers:?}");
+    // Nor does a panic while logging: the recorder is dropped unfinished.
+    let panicking = path.clone();
+    let caught = std::panic::catch_unwind(move || {
+        let _rec = Recorder::open(
+            "spanlab-test",
+            "panics",
+            &Sinks {
+                rrd: Some(panicking),
+                ..Sinks::default()
+            },
+        )
+        .expect("open");
+        panic!("a failure while logging");
+    });
+    assert!(caught.is_err());
+    assert!(!path.exists());
+    assert_eq!(std::fs::read_dir(&dir).expect("dir").count(), 0);
     std::fs::remove_dir(&dir).expect("empty");
     // An unwritable destination fails at open, naming the file.
     let e = Recorder::open(
