@@ -93,10 +93,12 @@ pub fn log_scene(
     };
     let dt = scenario.time.dt_s;
     let frames = frame_indices(response.time_s.len(), dt, opts.min_fps);
-    let peak = frames
+    // The deflected shape, w at each point of each frame, evaluated once.
+    let shapes: Vec<Vec<f64>> = frames
         .iter()
-        .flat_map(|&k| phis.iter().map(move |p| (p, k)))
-        .fold(0.0f64, |m, (p, k)| m.max(w_at(p, k).abs()));
+        .map(|&k| phis.iter().map(|p| w_at(p, k)).collect())
+        .collect();
+    let peak = shapes.iter().flatten().fold(0.0f64, |m, w| m.max(w.abs()));
     let exag = opts
         .exaggeration
         .unwrap_or_else(|| round_exaggeration(peak, 0.12 * l));
@@ -139,12 +141,12 @@ pub fn log_scene(
     )?;
 
     // The deflected shape, one strip per frame.
-    let strips: Vec<Vec<[f32; 3]>> = frames
+    let strips: Vec<Vec<[f32; 3]>> = shapes
         .iter()
-        .map(|&k| {
+        .map(|w| {
             xs.iter()
-                .zip(&phis)
-                .map(|(x, p)| [*x as f32, 0.0, z(w_at(p, k))])
+                .zip(w)
+                .map(|(x, w)| [*x as f32, 0.0, z(*w)])
                 .collect()
         })
         .collect();

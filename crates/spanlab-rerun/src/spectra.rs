@@ -265,7 +265,7 @@ pub fn log_channel_spectra(
         let p_peak = keep.iter().fold(0.0f64, |m, &i| m.max(psd.values[i]));
         let bars: Vec<f64> = keep
             .iter()
-            .map(|&i| (10.0 * (psd.values[i] / p_peak).log10() + PSD_FLOOR_DB).max(0.0))
+            .map(|&i| (spanlab_signal::to_db(psd.values[i] / p_peak) + PSD_FLOOR_DB).max(0.0))
             .collect();
         let freqs: Vec<f64> = keep.iter().map(|&i| psd.freqs_hz[i]).collect();
         rec.log_static(

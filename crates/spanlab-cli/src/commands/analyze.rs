@@ -4,7 +4,7 @@ use anyhow::{Context as _, Result, anyhow};
 use serde_json::{Value, json};
 use spanlab_identify::identify_record;
 use spanlab_signal::{
-    PeakOptions, RidgeOptions, SpectrogramConfig, Stft, free_decay_damping, fundamental_hz,
+    Decay, PeakOptions, RidgeOptions, SpectrogramConfig, Stft, free_decay_damping, fundamental_hz,
     track_ridges,
 };
 
@@ -12,15 +12,22 @@ use super::inputs::{identify_config, load};
 use super::{Context, print_json};
 use crate::args::AnalyzeArgs;
 
-/// Modal summary of one channel: its fundamental, the damping of its free decay, and the
-/// three longest spectrogram ridges (the paper's window) between 1 Hz and min(100 Hz, 0.4 fs).
-fn modal_summary(x: &[f64], fs: f64) -> Result<Value> {
-    let f_max = (0.4 * fs).min(100.0);
-    let f1 = fundamental_hz(x, fs, 1.0, f_max, 10.0)?;
+/// A channel's fundamental (the lowest 10 dB prominent peak between 1 Hz and
+/// min(100 Hz, 0.4 fs)) and the damping of its free decay, where found.
+pub fn fundamental_and_decay(x: &[f64], fs: f64) -> Result<(Option<f64>, Option<Decay>)> {
+    let f1 = fundamental_hz(x, fs, 1.0, (0.4 * fs).min(100.0), 10.0)?;
     let decay = match f1 {
         Some(f) => free_decay_damping(x, fs, f, 0.1)?,
         None => None,
     };
+    Ok((f1, decay))
+}
+
+/// Modal summary of one channel: its fundamental, the damping of its free decay, and the
+/// three longest spectrogram ridges (the paper's window) between 1 Hz and min(100 Hz, 0.4 fs).
+fn modal_summary(x: &[f64], fs: f64) -> Result<Value> {
+    let f_max = (0.4 * fs).min(100.0);
+    let (f1, decay) = fundamental_and_decay(x, fs)?;
     let mut stft = Stft::new(&SpectrogramConfig::default(), fs)?;
     let s = stft.spectrogram(x)?;
     let ridges = track_ridges(

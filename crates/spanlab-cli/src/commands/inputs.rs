@@ -25,27 +25,25 @@ pub struct Input {
     pub labels: Labels,
 }
 
-/// The bare span's fundamental: `--f0-hz`, else the model's for the configured beam.
-pub fn f0_hz(ctx: &Context, a: &RecordArgs) -> Result<f64> {
-    match a.f0_hz {
-        Some(f) if f.is_finite() && f > 0.0 => Ok(f),
-        Some(f) => {
-            bail!("--f0-hz {f}: give the bare span's fundamental as a positive number of Hz")
-        }
-        None => ctx.cfg.f0_hz(),
-    }
-}
-
-/// Identification settings from the flags.
+/// Identification settings: the configuration's, with `--f0-hz` (else the configured or
+/// model's bare fundamental) and `--tail-s`.
 pub fn identify_config(ctx: &Context, a: &RecordArgs) -> Result<IdentifyConfig> {
     let tail_s = a.tail_s.unwrap_or(ctx.cfg.identify.tail_s);
     if !(tail_s.is_finite() && tail_s >= 0.0) {
         bail!("--tail-s {tail_s}: give a non-negative number of seconds");
     }
+    let base = ctx.cfg.identify_config()?;
+    let f0_hz = match a.f0_hz {
+        Some(f) if f.is_finite() && f > 0.0 => f,
+        Some(f) => {
+            bail!("--f0-hz {f}: give the bare span's fundamental as a positive number of Hz")
+        }
+        None => base.f0_hz,
+    };
     Ok(IdentifyConfig {
-        f0_hz: f0_hz(ctx, a)?,
+        f0_hz,
         tail_s,
-        ..ctx.cfg.identify_config()?
+        ..base
     })
 }
 

@@ -107,28 +107,34 @@ pub struct AnalysedRun {
     pub trace: Trace,
 }
 
+/// A simulation's acceleration channels as (name, legend, samples in m/s²): the stations,
+/// then each TMD's total acceleration.
+pub fn simulated_channels(r: &Response) -> Vec<(&str, String, &[f64])> {
+    let stations = r.stations.iter().map(|st| {
+        (
+            st.name.as_str(),
+            format!("{} (x = {:.2} m)", st.name, st.position_m),
+            st.acceleration_m_per_s2.as_slice(),
+        )
+    });
+    let tmds = r.tmds.iter().map(|t| {
+        (
+            t.name.as_str(),
+            format!("{} mass (x = {:.2} m)", t.name, t.position_m),
+            t.total_acceleration_m_per_s2.as_slice(),
+        )
+    });
+    stations.chain(tmds).collect()
+}
+
 /// Analyses the channels of `r` (sampled at 1/dt) with the workspace's settings.
 pub fn analyse_simulation(ctx: &Context, s: &Scenario, r: &Response) -> Result<AnalysedRun> {
     let fs = 1.0 / s.time.dt_s;
     let mut channels = Vec::new();
     let mut legends = Vec::new();
-    for st in &r.stations {
-        channels.push(ChannelAnalysis::compute(
-            &st.name,
-            &st.acceleration_m_per_s2,
-            fs,
-            &ctx.cfg.analysis,
-        )?);
-        legends.push(format!("{} (x = {:.2} m)", st.name, st.position_m));
-    }
-    for t in &r.tmds {
-        channels.push(ChannelAnalysis::compute(
-            &t.name,
-            &t.total_acceleration_m_per_s2,
-            fs,
-            &ctx.cfg.analysis,
-        )?);
-        legends.push(format!("{} mass (x = {:.2} m)", t.name, t.position_m));
+    for (name, legend, x) in simulated_channels(r) {
+        channels.push(ChannelAnalysis::compute(name, x, fs, &ctx.cfg.analysis)?);
+        legends.push(legend);
     }
     let id = ctx.cfg.identify_config()?;
     let trace = Trace::from_scenario(s, 0.25)?;

@@ -5,7 +5,6 @@ use anyhow::{Result, anyhow};
 use serde_json::{Value, json};
 use spanlab_model::validation::rel_acc_diff;
 use spanlab_model::{SolverKind, SolverOptions, simulate};
-use spanlab_signal::{free_decay_damping, fundamental_hz};
 
 use super::Run;
 use super::spec::{Claims, ReportStage};
@@ -98,7 +97,7 @@ fn paper(ctx: &Context, runs: &[Run], st: &ReportStage) -> Result<Value> {
         yes((fb - f0).abs() < 0.6 && !bare_split),
     ));
     // 3. The optimal TMD flattens the first peak.
-    let level = |r: &Run| psd_peak(r, &ch, 0.5 * f0, 2.2 * f0).map(|p| 10.0 * p.1.log10());
+    let level = |r: &Run| psd_peak(r, &ch, 0.5 * f0, 2.2 * f0).map(|p| spanlab_signal::to_db(p.1));
     let (lb, la, ld) = (level(bare)?, level(built)?, level(dh)?);
     rows.push(row(
         "an optimal (Den Hartog) TMD makes the first peak vanish",
@@ -184,12 +183,7 @@ fn modal(runs: &[Run]) -> Result<Value> {
     let mut rows = Vec::new();
     for r in runs {
         for c in r.analysis.as_deref().unwrap_or(&[]) {
-            let f_max = (0.4 * c.fs_hz).min(100.0);
-            let f1 = fundamental_hz(&c.samples, c.fs_hz, 1.0, f_max, 10.0)?;
-            let decay = match f1 {
-                Some(f) => free_decay_damping(&c.samples, c.fs_hz, f, 0.1)?,
-                None => None,
-            };
+            let (f1, decay) = crate::commands::analyze::fundamental_and_decay(&c.samples, c.fs_hz)?;
             rows.push(json!({
                 "run": r.id,
                 "channel": c.name,

@@ -48,7 +48,7 @@ fn lines(runs: &[Run], spec: &FigureSpec, f_max_hz: f64) -> Result<Figure> {
                         .psd
                         .values
                         .iter()
-                        .map(|v| 10.0 * v.max(1e-300).log10())
+                        .map(|v| spanlab_signal::to_db(*v))
                         .collect();
                     series.push(Series::new(r.title.clone(), c.psd.freqs_hz.clone(), db));
                     if markers.is_empty() {

@@ -14,6 +14,7 @@ use serde_json::{Value, json};
 use spanlab_data::features::Labels;
 use spanlab_identify::{ChannelAnalysis, RecordResult, Trace, identify_record};
 use spanlab_model::{Response, Scenario, SolverKind, simulate};
+use spanlab_signal::energy::{max_abs, sum_sq};
 
 use super::Context;
 use super::inputs::Input;
@@ -150,21 +151,10 @@ fn simulate_stage(ctx: &Context, st: &spec::SimulateStage) -> Result<Run> {
         };
     }
     let r = simulate(&s, &opts).with_context(|| format!("simulate stage `{}`", st.id))?;
-    let mut channels = Vec::new();
-    for x in &r.stations {
-        channels.push((
-            x.name.clone(),
-            format!("{} (x = {:.2} m)", x.name, x.position_m),
-            x.acceleration_m_per_s2.clone(),
-        ));
-    }
-    for t in &r.tmds {
-        channels.push((
-            t.name.clone(),
-            format!("{} mass (x = {:.2} m)", t.name, t.position_m),
-            t.total_acceleration_m_per_s2.clone(),
-        ));
-    }
+    let channels: Vec<(String, String, Vec<f64>)> = super::record::simulated_channels(&r)
+        .into_iter()
+        .map(|(n, legend, x)| (n.to_string(), legend, x.to_vec()))
+        .collect();
     let tmd0 = s.tmds.first();
     let labels = Labels {
         tmd_present: Some(!s.tmds.is_empty()),
@@ -383,8 +373,8 @@ fn run_json(r: &Run) -> Value {
         .map(|(n, _, x)| {
             json!({
                 "channel": n,
-                "max_abs_acc_m_per_s2": x.iter().fold(0.0f64, |m, v| m.max(v.abs())),
-                "sum_sq_acc_m2_per_s4": x.iter().map(|v| v * v).sum::<f64>(),
+                "max_abs_acc_m_per_s2": max_abs(x),
+                "sum_sq_acc_m2_per_s4": sum_sq(x),
             })
         })
         .collect();
@@ -402,14 +392,18 @@ fn run_json(r: &Run) -> Value {
             })).collect::<Vec<_>>(),
         })
     });
-    let tmd = r.sim.as_ref().and_then(|(_, resp)| resp.tmds.first()).map(|t| {
-        json!({
-            "name": t.name,
-            "energy_flow_end_j": t.energy_flow_j.last(),
-            "dissipated_energy_j": t.dissipated_energy_j.last(),
-            "max_abs_contact_force_n": t.contact_force_n.iter().fold(0.0f64, |m, v| m.max(v.abs())),
-        })
-    });
+    let tmd = r
+        .sim
+        .as_ref()
+        .and_then(|(_, resp)| resp.tmds.first())
+        .map(|t| {
+            json!({
+                "name": t.name,
+                "energy_flow_end_j": t.energy_flow_j.last(),
+                "dissipated_energy_j": t.dissipated_energy_j.last(),
+                "max_abs_contact_force_n": max_abs(&t.contact_force_n),
+            })
+        });
     let scenario = r.sim.as_ref().map(|(s, _)| {
         json!({
             "mass_kg": s.moving_mass.mass_kg,
