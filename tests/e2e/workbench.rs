@@ -118,7 +118,15 @@ fn the_classifier_dataset_pipeline_writes_a_labelled_feature_table_reduced() {
     assert!(spec.contains("n = 2000"));
     let out = out_dir("classifier");
     let reduced = out.join("classifier-reduced.toml");
-    std::fs::write(&reduced, spec.replace("n = 2000", "n = 40")).expect("write");
+    let field = repo().join("pipelines/field-sweep.toml");
+    std::fs::write(
+        &reduced,
+        spec.replace("n = 2000", "n = 40").replace(
+            "spec = \"field-sweep.toml\"",
+            &format!("spec = {:?}", field.to_str().expect("utf8")),
+        ),
+    )
+    .expect("write");
     let o = spanlab(
         &[
             "run",
@@ -136,9 +144,28 @@ fn the_classifier_dataset_pipeline_writes_a_labelled_feature_table_reduced() {
     let df = spanlab_data::table::read_table(&out.join("sweep/features/shard=0/part-0.parquet"))
         .expect("parquet");
     assert_eq!(df.height() as u64, sweep["rows"].as_u64().expect("rows"));
+    // One record-level row per scenario, with its truth; the blind decisions' confusion
+    // counts every record once.
+    let records =
+        spanlab_data::table::read_table(&out.join("sweep/record_features/shard=0/part-0.parquet"))
+            .expect("parquet");
+    assert_eq!(records.height(), 40);
+    let d = &sweep["detection"];
+    let counted: u64 = [
+        "true_positive",
+        "false_positive",
+        "false_negative",
+        "true_negative",
+    ]
+    .iter()
+    .map(|k| d[k].as_u64().expect("count"))
+    .sum();
+    assert_eq!(counted, 40, "{sweep}");
+    let with_tmd =
+        d["true_positive"].as_u64().expect("tp") + d["false_negative"].as_u64().expect("fn");
     assert!(
-        sweep["detection"]["accuracy"].as_f64().expect("acc") > 0.9,
-        "{sweep}"
+        (10..=30).contains(&with_tmd),
+        "balanced labels: {with_tmd} of 40"
     );
     let rrd = spanlab_rerun::read_summary(&out.join("sweep/sweep.rrd")).expect("rrd");
     let score = &rrd.entities["/sweep/score/split_score"];

@@ -282,6 +282,10 @@ pub struct FeaturesArgs {
     /// Also one row per window of this many seconds (hop: half a window; at least 4 s).
     #[arg(long, value_name = "S")]
     pub window_s: Option<f64>,
+    /// Also the record-level table (one row per record: its modes, the blind decision, the
+    /// PSD plateau): FILE.parquet or FILE.csv.
+    #[arg(long, value_name = "FILE")]
+    pub record_out: Option<PathBuf>,
 }
 
 /// `spanlab sweep`.

@@ -320,16 +320,40 @@ pub fn detection_set(
 pub fn features(cfg: &WorkspaceConfig, a: &FeaturesArgs, as_json: bool, log: Log) -> Result<()> {
     use spanlab_workbench::analyze::{feature_runs, run_identify};
     let ident = run_identify(cfg, a.input.f0_hz, a.input.f0_tolerance, a.input.tail_s)?;
-    let runs = feature_runs(cfg, &a.input.read.load_request(), ident, log)?;
+    let runs = feature_runs(
+        cfg,
+        &a.input.read.load_request(),
+        ident,
+        a.record_out.is_some(),
+        log,
+    )?;
     let refs: Vec<_> = runs.iter().collect();
     let rows = spanlab_workbench::features::rows(cfg, &refs, a.window_s)?;
     spanlab_workbench::features::write(&rows, &a.out)?;
     log.info(format!("wrote {} rows to {}", rows.len(), a.out.display()));
+    let record_rows = match &a.record_out {
+        Some(out) => {
+            let r = runs
+                .iter()
+                .map(spanlab_workbench::features::record_row)
+                .collect::<Result<Vec<_>, _>>()?;
+            spanlab_workbench::features::write_records(&r, out)?;
+            log.info(format!(
+                "wrote {} record rows to {}",
+                r.len(),
+                out.display()
+            ));
+            Some(r.len())
+        }
+        None => None,
+    };
     if as_json {
         json(&serde_json::json!({
             "out": a.out,
             "rows": rows.len(),
             "columns": spanlab_identify::COLUMNS.as_slice(),
+            "record_out": a.record_out,
+            "record_rows": record_rows,
         }))?;
     }
     Ok(())

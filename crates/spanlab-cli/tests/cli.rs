@@ -404,18 +404,25 @@ fn dataset_features_and_sweep_commands_write_their_tables() {
     let manifest = dir.join("manifest.toml");
     assert!(manifest.is_file());
     let out = scratch("ds-features.csv");
+    let rec_out = scratch("ds-record-features.csv");
     let v = json(&[
         "features",
         manifest.to_str().expect("utf8"),
         "--out",
         out.to_str().expect("utf8"),
+        "--record-out",
+        rec_out.to_str().expect("utf8"),
         "--json",
         "-q",
     ]);
     // 10 records: 9 with a TMD channel (3 channels), 1 without (2).
     assert_eq!(v["rows"], 29);
+    assert_eq!(v["record_rows"], 10);
     let text = std::fs::read_to_string(&out).expect("csv");
-    assert!(text.starts_with("record,channel,station_m,window_start_s,tmd_present"));
+    assert!(text.starts_with("record,channel,level,station_m,window_start_s,tmd_present"));
+    let text = std::fs::read_to_string(&rec_out).expect("csv");
+    assert!(text.starts_with("record,level,tmd_present,family"));
+    assert_eq!(text.lines().count(), 11, "a header and a row per record");
     // analyze --features writes the same kind of table; a manifest is an input too.
     let f2 = scratch("an-features.parquet");
     let r = spanlab(&[
@@ -444,10 +451,12 @@ fn dataset_features_and_sweep_commands_write_their_tables() {
         assert_eq!(v["scenarios"], 3);
     }
     for shard in 0..2 {
-        assert!(
-            sw.join(format!("features/shard={shard}/part-0.parquet"))
-                .is_file()
-        );
+        for table in ["features", "record_features"] {
+            assert!(
+                sw.join(format!("{table}/shard={shard}/part-0.parquet"))
+                    .is_file()
+            );
+        }
         assert!(
             sw.join(format!("records/shard={shard}"))
                 .read_dir()

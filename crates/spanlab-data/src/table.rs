@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use polars::prelude::*;
-use spanlab_identify::{COLUMNS, FeatureRow};
+use spanlab_identify::{COLUMNS, Cell, FeatureRow, RecordFeatures};
 
 use crate::error::DataError;
 
@@ -19,6 +19,10 @@ pub fn feature_frame(rows: &[FeatureRow]) -> Result<DataFrame, PolarsError> {
         Column::new(
             "channel".into(),
             rows.iter().map(|r| r.channel.as_str()).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "level".into(),
+            rows.iter().map(|r| r.level()).collect::<Vec<_>>(),
         ),
         Column::new("station_m".into(), f(&|r| r.station_m)),
         Column::new("window_start_s".into(), f(&|r| r.window_start_s)),
@@ -146,11 +150,104 @@ pub fn write_columns(columns: Vec<(String, TableColumn)>, path: &Path) -> Result
     write_table(&mut df, path)
 }
 
+/// The Parquet metadata key of a feature table's schema version.
+pub const SCHEMA_KEY: &str = "spanlab.schema";
+
+/// Writes record-level feature rows (columns: [`RecordFeatures::cells`]) as Parquet, with
+/// [`spanlab_identify::RECORD_SCHEMA`] under [`SCHEMA_KEY`], or as CSV.
+pub fn write_record_features(rows: &[RecordFeatures], path: &Path) -> Result<(), DataError> {
+    let fail = |m: String| DataError::Table {
+        path: path.to_path_buf(),
+        message: m,
+    };
+    let cells: Vec<Vec<(String, Cell)>> = rows.iter().map(|r| r.cells()).collect();
+    // The column names and kinds: an empty table still has them.
+    let template = cells
+        .first()
+        .cloned()
+        .unwrap_or_else(|| RecordFeatures::empty_cells());
+    let mut cols = Vec::with_capacity(template.len());
+    for (k, (name, kind)) in template.iter().enumerate() {
+        let at = |r: &Vec<(String, Cell)>| r[k].1.clone();
+        let col = match kind {
+            Cell::Num(_) => Column::new(
+                name.into(),
+                cells
+                    .iter()
+                    .map(|r| match at(r) {
+                        Cell::Num(v) => v,
+                        _ => None,
+                    })
+                    .collect::<Vec<_>>(),
+            ),
+            Cell::Count(_) => Column::new(
+                name.into(),
+                cells
+                    .iter()
+                    .map(|r| match at(r) {
+                        Cell::Count(v) => v,
+                        _ => 0,
+                    })
+                    .collect::<Vec<_>>(),
+            ),
+            Cell::Flag(_) => Column::new(
+                name.into(),
+                cells
+                    .iter()
+                    .map(|r| match at(r) {
+                        Cell::Flag(v) => v,
+                        _ => None,
+                    })
+                    .collect::<Vec<_>>(),
+            ),
+            Cell::Text(_) => Column::new(
+                name.into(),
+                cells
+                    .iter()
+                    .map(|r| match at(r) {
+                        Cell::Text(v) => v,
+                        _ => None,
+                    })
+                    .collect::<Vec<_>>(),
+            ),
+        };
+        cols.push(col);
+    }
+    let mut df = DataFrame::new(rows.len(), cols).map_err(|e| fail(e.to_string()))?;
+    write_table_with_schema(&mut df, path, Some(spanlab_identify::RECORD_SCHEMA))
+}
+
+/// Writes channel-level feature rows ([`feature_frame`]) as Parquet, with
+/// [`spanlab_identify::CHANNEL_SCHEMA`] under [`SCHEMA_KEY`], or as CSV.
+pub fn write_channel_features(rows: &[FeatureRow], path: &Path) -> Result<(), DataError> {
+    let mut df = feature_frame(rows).map_err(|e| DataError::Table {
+        path: path.to_path_buf(),
+        message: format!("building the feature table: {e}"),
+    })?;
+    write_table_with_schema(&mut df, path, Some(spanlab_identify::CHANNEL_SCHEMA))
+}
+
 /// Writes a DataFrame as Parquet (`.parquet`) or CSV (`.csv`), through a temporary in the
 /// same folder that is renamed on success: a failed write leaves no file behind.
 pub fn write_table(df: &mut DataFrame, path: &Path) -> Result<(), DataError> {
+    write_table_with_schema(df, path, None)
+}
+
+/// [`write_table`] with `schema` under [`SCHEMA_KEY`] in the Parquet metadata (CSV has none).
+fn write_table_with_schema(
+    df: &mut DataFrame,
+    path: &Path,
+    schema: Option<&str>,
+) -> Result<(), DataError> {
     match path.extension().and_then(|e| e.to_str()) {
-        Some("parquet") => crate::parquet::write_parquet(df, path, Vec::new()),
+        Some("parquet") => crate::parquet::write_parquet(
+            df,
+            path,
+            schema
+                .map(|s| (SCHEMA_KEY.to_string(), s.to_string()))
+                .into_iter()
+                .collect(),
+        ),
         Some("csv") => {
             spanlab_io::write_atomic(path, |w| CsvWriter::new(w).include_header(true).finish(df))?;
             Ok(())

@@ -64,10 +64,25 @@ pub struct FeatureRow {
     pub fs_hz: f64,
 }
 
+/// The schema of the channel-level table (in the Parquet metadata key `spanlab.schema`).
+pub const CHANNEL_SCHEMA: &str = "spanlab.channel-features/2";
+
+impl FeatureRow {
+    /// `window` for a row of one window, `channel` for a whole channel.
+    pub fn level(&self) -> &'static str {
+        if self.window_start_s.is_some() {
+            "window"
+        } else {
+            "channel"
+        }
+    }
+}
+
 /// The columns of a feature table, in order (the Parquet/CSV schema; documented in the README).
-pub const COLUMNS: [&str; 37] = [
+pub const COLUMNS: [&str; 38] = [
     "record",
     "channel",
+    "level",
     "station_m",
     "window_start_s",
     "tmd_present",

@@ -27,6 +27,7 @@ mod analysis;
 pub mod blind;
 mod detect;
 pub mod features;
+pub mod record_features;
 mod trace;
 pub mod two_dof;
 
@@ -38,6 +39,7 @@ pub use detect::{
     ChannelResult, ChannelSpectra, IdentifyConfig, IdentifyError, RecordResult, Split,
     identify_channel, identify_record, identify_spectra, invert_split, logistic,
 };
-pub use features::{COLUMNS, FeatureRow, channel_features, windowed_features};
+pub use features::{CHANNEL_SCHEMA, COLUMNS, FeatureRow, channel_features, windowed_features};
+pub use record_features::{Cell, EVIDENCE_TESTS, RECORD_SCHEMA, RecordFeatures, record_features};
 pub use trace::{Trace, trace_contrast_db};
 pub use two_dof::{PairPoles, TwoDof, den_hartog, invert_pair};

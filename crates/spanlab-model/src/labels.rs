@@ -26,6 +26,27 @@ pub struct Labels {
     /// `monitor` sorts by it).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub time_s: Option<f64>,
+    /// The bare structure's frequency f_s the TMD acts on, Hz (field draws).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub structure_frequency_hz: Option<f64>,
+    /// The TMD's modal mass ratio μ = m_t φ_t² / M_s (field draws).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tmd_mass_ratio: Option<f64>,
+    /// f_t / f_opt with Den Hartog's f_opt = f_s / (1 + μ) (field draws).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tmd_tuning_ratio: Option<f64>,
+    /// ξ_t / ξ_opt with ξ_opt = √(3μ / (8(1 + μ))) (field draws).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tmd_damping_over_optimal: Option<f64>,
+    /// The TMD family: `light`, `optimal`, `detuned`, `as-built` or `bare` (field draws).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub family: Option<String>,
+    /// The excitation: `ambient`, `hammer` or `crossing` (field draws).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub excitation: Option<String>,
+    /// Whether the bare structure has a close second mode of another shape (field draws).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub close_modes: Option<bool>,
 }
 
 impl Labels {
@@ -40,7 +61,7 @@ impl Labels {
             tmd_frequency_hz: t.map(|t| t.tuned_frequency_hz()),
             tmd_damping_ratio: t.map(|t| t.damping_ratio),
             roughness_rms_m: Some(s.roughness.rms_m),
-            time_s: None,
+            ..Self::default()
         }
     }
 }

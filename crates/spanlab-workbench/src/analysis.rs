@@ -90,6 +90,7 @@ pub fn identify(cfg: &WorkspaceConfig, run: &mut Run, use_trace: bool) -> Result
     }
     run.identification = Some(result);
     run.tmd = Some(decision);
+    run.decision_modes = modes.ok();
     Ok(())
 }
 

@@ -89,24 +89,27 @@ pub fn measured_run(
         identification: None,
         modes: None,
         tmd: None,
+        decision_modes: None,
         decided_by_modes: false,
     }
 }
 
 /// The records of `load` as runs for a feature table; a blind record (no f0 prior) is
 /// analysed and identified first, since its PSD features are scored against the bare
-/// fundamental its own modes give.
+/// fundamental its own modes give; with `identify_all` every record is (record-level rows
+/// need it).
 pub fn feature_runs(
     cfg: &WorkspaceConfig,
     load: &LoadRequest,
     ident: RunIdentify,
+    identify_all: bool,
     log: Log,
 ) -> Result<Vec<Run>> {
     let mut runs = Vec::new();
     for r in load_records(load, log)? {
         let title = r.id.clone();
         let mut run = measured_run(r, title, ident, None);
-        if ident.f0_from_record {
+        if ident.f0_from_record || identify_all {
             analyse(cfg, &mut run).with_context(|| format!("spectra of {}", run.title))?;
             identify(cfg, &mut run, false).with_context(|| format!("analysing {}", run.title))?;
         }

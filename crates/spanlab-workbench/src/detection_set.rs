@@ -28,9 +28,8 @@ use crate::config::WorkspaceConfig;
 use crate::error::{Result, invalid};
 use crate::sweep::measure;
 
-/// The spec: how many records, which families, over which ranges.
+/// The spec: how many records, and the field's ranges they are drawn over.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
 pub struct DetectionSetSpec {
     /// Set name.
     pub name: String,
@@ -40,6 +39,16 @@ pub struct DetectionSetSpec {
     pub records: usize,
     /// Seed of the draw (each record's own draws follow from it and its index).
     pub seed: u64,
+    /// The ranges (the spec's other keys).
+    #[serde(flatten)]
+    pub ranges: FieldRanges,
+}
+
+/// The field's ranges: structures, TMDs, excitations and sensors that a field draw (the
+/// detection set, a field sweep) spans.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FieldRanges {
     /// Share of records with a TMD.
     pub tmd_fraction: f64,
     /// Weights of the excitations: ambient, hammer, crossing.
@@ -159,12 +168,53 @@ impl DetectionSetSpec {
     /// Reads a spec file.
     pub fn read(path: &std::path::Path) -> Result<Self> {
         let spec: Self = crate::config::read_toml(path, "detection-set spec", "")?;
-        spec.check()
+        spec.ranges
+            .check()
             .map_err(|m| invalid(format!("{}: {m}", path.display())))?;
         Ok(spec)
     }
 
-    fn check(&self) -> std::result::Result<(), String> {
+    /// Draws case `index` of the set (its own stream of the seed).
+    pub fn case(&self, cfg: &WorkspaceConfig, index: usize) -> Result<Case> {
+        self.ranges.case(cfg, &self.name, self.seed, index)
+    }
+
+    /// Writes the first `records` cases as Parquet records (`<id>.parquet`) into `dir`.
+    pub fn write_records(
+        &self,
+        cfg: &WorkspaceConfig,
+        records: usize,
+        dir: &std::path::Path,
+    ) -> Result<()> {
+        std::fs::create_dir_all(dir).map_err(|e| {
+            invalid(format!(
+                "{}: {e}: give a folder that can be created",
+                dir.display()
+            ))
+        })?;
+        for k in 0..records {
+            let case = self.case(cfg, k)?;
+            let rec = case_record(&case)?;
+            spanlab_data::write_record(&rec, &dir.join(format!("{}.parquet", case.id)))?;
+        }
+        Ok(())
+    }
+
+    /// Draws and decides every case (in parallel), blind.
+    pub fn evaluate(&self, cfg: &WorkspaceConfig, records: usize) -> Result<Vec<Outcome>> {
+        (0..records)
+            .into_par_iter()
+            .map(|k| {
+                let case = self.case(cfg, k)?;
+                decide_case(cfg, &case)
+            })
+            .collect()
+    }
+}
+
+impl FieldRanges {
+    /// Checks the ranges; the message names the key and the fix.
+    pub fn check(&self) -> std::result::Result<(), String> {
         let frac = |k: &str, v: f64| {
             if (0.0..=1.0).contains(&v) {
                 Ok(())
@@ -204,11 +254,11 @@ impl DetectionSetSpec {
         Ok(())
     }
 
-    /// Draws case `index` of the set (its own stream of the seed).
-    pub fn case(&self, cfg: &WorkspaceConfig, index: usize) -> Result<Case> {
+    /// Draws case `index` of a field set called `name` with `seed` (the case's own stream
+    /// of the seed: any subset of cases is drawn as in the whole set).
+    pub fn case(&self, cfg: &WorkspaceConfig, name: &str, seed: u64, index: usize) -> Result<Case> {
         let mut rng = ChaCha8Rng::seed_from_u64(
-            self.seed
-                .wrapping_mul(0x9e37_79b9_7f4a_7c15)
+            seed.wrapping_mul(0x9e37_79b9_7f4a_7c15)
                 .wrapping_add(index as u64),
         );
         let with_tmd = rng.random_bool(self.tmd_fraction);
@@ -251,10 +301,10 @@ impl DetectionSetSpec {
         };
         let sensor = SensorModel {
             noise_density_g_per_sqrt_hz: noise_ug * 1e-6,
-            seed: self.seed ^ 0x5eed,
+            seed: seed ^ 0x5eed,
             ..SensorModel::default()
         };
-        let id = format!("{}-{index:05}", self.name);
+        let id = format!("{name}-{index:05}");
         let scenario = if excitation == "crossing" {
             self.crossing(cfg, &mut rng, f1, xi_s, stations, truth)?
         } else {
@@ -343,38 +393,6 @@ impl DetectionSetSpec {
             None => Vec::new(),
         };
         Ok(s)
-    }
-
-    /// Writes the first `records` cases as Parquet records (`<id>.parquet`) into `dir`.
-    pub fn write_records(
-        &self,
-        cfg: &WorkspaceConfig,
-        records: usize,
-        dir: &std::path::Path,
-    ) -> Result<()> {
-        std::fs::create_dir_all(dir).map_err(|e| {
-            invalid(format!(
-                "{}: {e}: give a folder that can be created",
-                dir.display()
-            ))
-        })?;
-        for k in 0..records {
-            let case = self.case(cfg, k)?;
-            let rec = case_record(&case)?;
-            spanlab_data::write_record(&rec, &dir.join(format!("{}.parquet", case.id)))?;
-        }
-        Ok(())
-    }
-
-    /// Draws and decides every case (in parallel), blind.
-    pub fn evaluate(&self, cfg: &WorkspaceConfig, records: usize) -> Result<Vec<Outcome>> {
-        (0..records)
-            .into_par_iter()
-            .map(|k| {
-                let case = self.case(cfg, k)?;
-                decide_case(cfg, &case)
-            })
-            .collect()
     }
 }
 
@@ -501,10 +519,28 @@ impl ModalSpan {
     }
 }
 
-/// The record of a case as its sensors saw it.
+impl Case {
+    /// The case's labels: its scenario's, with the field truth (f_s, μ, tuning and damping
+    /// over Den Hartog's optimum, the families).
+    pub fn labels(&self) -> Labels {
+        let mut l = Labels::of(&self.scenario);
+        l.family = Some(self.family.tmd.to_string());
+        l.excitation = Some(self.family.excitation.to_string());
+        l.close_modes = Some(self.family.close_modes);
+        if let Some(t) = &self.truth {
+            let (f_opt, xi_opt) = den_hartog(t.mass_ratio);
+            l.structure_frequency_hz = Some(t.f_structure_hz);
+            l.tmd_mass_ratio = Some(t.mass_ratio);
+            l.tmd_tuning_ratio = Some(t.f_tmd_hz / (f_opt * t.f_structure_hz));
+            l.tmd_damping_over_optimal = Some(t.damping_ratio / xi_opt);
+        }
+        l
+    }
+}
+
+/// The record of a case as its sensors saw it, with the case's labels.
 pub fn case_record(case: &Case) -> Result<spanlab_data::Record> {
-    let labels = Labels::of(&case.scenario);
-    measure(&case.id, &case.scenario, &labels, &case.sensor)
+    measure(&case.id, &case.scenario, &case.labels(), &case.sensor)
 }
 
 /// Simulates, measures and decides one case blind.

@@ -1,14 +1,17 @@
 //! Feature tables of runs, for classifiers: one row per (run, channel), and per window when
-//! asked, written as Parquet or CSV.
+//! asked; and one record-level row per run (its modes, the blind decision, the PSD plateau);
+//! written as Parquet or CSV.
 
 use std::path::Path;
 
-use spanlab_data::table::{feature_frame, write_table};
-use spanlab_identify::{FeatureRow, IdentifyConfig, channel_features, windowed_features};
+use spanlab_identify::{
+    FeatureRow, IdentifyConfig, RecordFeatures, channel_features, record_features,
+    windowed_features,
+};
 
 use crate::analysis::identify_config;
 use crate::config::WorkspaceConfig;
-use crate::error::{Context, Result, invalid};
+use crate::error::{Context, Result};
 use crate::run::Run;
 
 /// Feature rows of one run with the identification settings `id_cfg`: one per channel, plus
@@ -52,8 +55,41 @@ pub fn rows(
 
 /// Writes the rows as the table at `out` (`.parquet` or `.csv`).
 pub fn write(rows: &[FeatureRow], out: &Path) -> Result<()> {
-    let mut df =
-        feature_frame(rows).map_err(|e| invalid(format!("building the feature table: {e}")))?;
-    write_table(&mut df, out)?;
+    spanlab_data::table::write_channel_features(rows, out)?;
+    Ok(())
+}
+
+/// The record-level row of an analysed and identified run (see [`crate::analysis`]).
+pub fn record_row(run: &Run) -> Result<RecordFeatures> {
+    let rec = &run.record;
+    let (Some(analyses), Some(decision)) = (run.analysis.as_deref(), run.tmd.as_ref()) else {
+        crate::bail!(
+            "run `{}`: a record-level row needs the run analysed and identified first",
+            run.id()
+        );
+    };
+    let structure: Vec<_> = rec
+        .channels
+        .iter()
+        .zip(analyses)
+        .filter(|(c, _)| c.on_structure())
+        .map(|(_, a)| a)
+        .collect();
+    Ok(record_features(
+        &rec.id,
+        &rec.labels,
+        rec.fs_hz,
+        &structure,
+        run.decision_modes.as_ref(),
+        decision,
+        run.identify.f0_hz,
+        run.identify.prior,
+    ))
+}
+
+/// Writes record-level rows as the table at `out` (`.parquet` with the schema version in its
+/// metadata, or `.csv`).
+pub fn write_records(rows: &[RecordFeatures], out: &Path) -> Result<()> {
+    spanlab_data::table::write_record_features(rows, out)?;
     Ok(())
 }

@@ -53,6 +53,8 @@ pub struct Run {
     pub modes: Option<spanlab_modal::ModalResult>,
     /// The blind TMD decision on the structure's modes, after an identification.
     pub tmd: Option<spanlab_identify::TmdDecision>,
+    /// The structure channels' modes the blind decision used (None: none was possible).
+    pub decision_modes: Option<spanlab_modal::ModalResult>,
     /// Whether `tmd` is the record's decision (`identification.tmd_present`, `score`).
     pub decided_by_modes: bool,
 }

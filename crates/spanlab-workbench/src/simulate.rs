@@ -145,6 +145,7 @@ pub fn simulated_run(
         identification: None,
         modes: None,
         tmd: None,
+        decision_modes: None,
         decided_by_modes: false,
     })
 }

@@ -1,6 +1,12 @@
-//! Labelled scenario sweeps: seeded draws (or a grid) over the moving load, roughness and the
-//! TMD, simulated, passed through the sensor model and turned into feature rows, in parallel;
-//! written as Hive-partitioned Parquet.
+//! Labelled scenario sweeps, simulated, passed through the sensor model and turned into
+//! feature rows in parallel, written as Hive-partitioned Parquet: a lab sweep (seeded draws or
+//! a grid over the configured beam's moving load, roughness and TMD) or a field sweep (the
+//! `[field]` ranges: structures of 3–15 Hz, light to heavy TMDs around Den Hartog's optimum,
+//! ambient, hammer and crossing records, 1–3 stations; see [`crate::detection_set`]).
+//!
+//! Every record is analysed blind, as `analyze` does a measured record: its channel rows are
+//! scored against the bare fundamental its own modes give, and its record-level row carries
+//! the modes, the blind decision and the PSD plateau.
 //!
 //! Case i is drawn from its own random stream (ChaCha8, stream i of the seed), and each of
 //! its channels gets its own sensor noise (the seed mixed with the case's id and the
@@ -15,14 +21,18 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 use spanlab_data::Record;
-use spanlab_data::table::{feature_frame, write_table};
-use spanlab_identify::{FeatureRow, IdentifyConfig, channel_features};
+use spanlab_data::table::{write_channel_features, write_record_features};
+use spanlab_identify::{FeatureRow, RecordFeatures};
 use spanlab_model::{Labels, Scenario, SolverOptions, simulate};
 use spanlab_signal::{SensorModel, noise_stream};
 
+use crate::analysis::{analyse, identify, identify_config};
+use crate::analyze::{measured_run, run_identify};
 use crate::bail;
 use crate::config::WorkspaceConfig;
+use crate::detection_set::FieldRanges;
 use crate::error::{Context, Result, invalid};
+use crate::features::{record_row, rows_of};
 use crate::log::Log;
 use crate::recording::{RecordingRequest, check_streamed, finished_json, record};
 
@@ -51,6 +61,9 @@ pub struct SweepConfig {
     /// Grid instead of random draws: every combination of these masses, speeds and
     /// TMD presence (the configured TMD), with the configured roughness.
     pub grid: Option<Grid>,
+    /// A field sweep over these ranges instead of the lab draws (the mass, speed, TMD and
+    /// roughness ranges above are then unused; `n` and `seed` still apply).
+    pub field: Option<FieldRanges>,
     /// Overrides of the workspace configuration for every case, as `--set` takes them
     /// (e.g. `["moving_mass.mass_kg=0", "ambient.psd_n2_per_hz=100"]`; with a mass range of
     /// [0, 0] no mass crosses). Each case draws its own ambient seed.
@@ -82,6 +95,7 @@ impl Default for SweepConfig {
             tmd_damping_ratio: (0.005, 0.02),
             roughness_rms_m: (0.0, 3e-6),
             grid: None,
+            field: None,
             set: Vec::new(),
         }
     }
@@ -96,6 +110,8 @@ pub struct Case {
     pub scenario: Scenario,
     /// Its labels.
     pub labels: Labels,
+    /// Its own sensor (field cases draw their noise density), else the sweep's.
+    pub sensor: Option<SensorModel>,
 }
 
 impl Case {
@@ -118,10 +134,41 @@ fn case(index: usize, scenario: Scenario) -> Case {
         index,
         labels: Labels::of(&scenario),
         scenario,
+        sensor: None,
     }
 }
 
-/// All cases of the sweep around `base` (its beam, stations, time grid and TMD).
+/// The cases of the sweep whose index `keep` accepts: a field sweep's from its ranges, a
+/// lab sweep's around the configured scenario (its beam, stations, time grid and TMD).
+pub fn draw_cases(
+    sc: &SweepConfig,
+    cfg: &WorkspaceConfig,
+    keep: &dyn Fn(usize) -> bool,
+) -> Result<Vec<Case>> {
+    let Some(field) = &sc.field else {
+        return Ok(draw(sc, &cfg.scenario)
+            .into_iter()
+            .filter(|c| keep(c.index))
+            .collect());
+    };
+    field
+        .check()
+        .map_err(|m| invalid(format!("sweep spec [field]: {m}")))?;
+    (0..sc.n)
+        .filter(|&i| keep(i))
+        .map(|index| {
+            let c = field.case(cfg, "case", sc.seed, index)?;
+            Ok(Case {
+                index,
+                labels: c.labels(),
+                scenario: c.scenario,
+                sensor: Some(c.sensor),
+            })
+        })
+        .collect()
+}
+
+/// All cases of a lab sweep around `base` (its beam, stations, time grid and TMD).
 pub fn draw(cfg: &SweepConfig, base: &Scenario) -> Vec<Case> {
     if let Some(g) = &cfg.grid {
         let mut out = Vec::new();
@@ -205,29 +252,45 @@ pub fn measure(
     Ok(rec)
 }
 
-/// Feature rows of every channel of a measured record.
-pub fn record_features(
-    rec: &Record,
-    cfg: &IdentifyConfig,
-    analysis: &spanlab_identify::AnalysisConfig,
-) -> Result<Vec<FeatureRow>> {
-    rec.channels
-        .iter()
-        .map(|c| {
-            channel_features(&rec.id, c, rec.fs_hz, &rec.labels, cfg, analysis)
-                .with_context(|| format!("record `{}`, channel `{}`", rec.id, c.name))
-        })
-        .collect()
-}
-
 /// One case's output: its feature rows and, when kept, its record.
 pub struct CaseOutput {
     /// Index of the case.
     pub index: usize,
     /// Feature rows, one per channel.
     pub rows: Vec<FeatureRow>,
+    /// The record-level row.
+    pub record_row: RecordFeatures,
     /// The measured record, when asked for.
     pub record: Option<Record>,
+}
+
+/// Measures one case and analyses it blind: its channel rows (scored against the record's
+/// own fundamental) and its record-level row.
+pub fn case_output(
+    c: &Case,
+    cfg: &WorkspaceConfig,
+    sensor: &SensorModel,
+    keep_record: bool,
+) -> Result<CaseOutput> {
+    let id = c.id();
+    let rec = measure(
+        &id,
+        &c.scenario,
+        &c.labels,
+        c.sensor.as_ref().unwrap_or(sensor),
+    )?;
+    let ident = run_identify(cfg, None, None, Some(c.scenario.time.free_vibration_s))?;
+    let mut run = measured_run(rec, id, ident, None);
+    analyse(cfg, &mut run)?;
+    identify(cfg, &mut run, false)?;
+    let rows = rows_of(cfg, &run, &identify_config(cfg, &run)?, None)?;
+    let record_row = record_row(&run)?;
+    Ok(CaseOutput {
+        index: c.index,
+        rows,
+        record_row,
+        record: keep_record.then_some(run.record),
+    })
 }
 
 /// Runs `cases` in parallel (rayon), calling `done` after each; outputs keep the cases' order.
@@ -238,18 +301,13 @@ pub fn run_cases(
     keep_records: bool,
     done: &(dyn Fn() + Sync),
 ) -> Result<Vec<CaseOutput>> {
-    let id_cfg = cfg.identify_config()?;
     cases
         .par_iter()
         .map(|c| {
-            let rec = measure(&c.id(), &c.scenario, &c.labels, sensor)?;
-            let rows = record_features(&rec, &id_cfg, &cfg.analysis)?;
+            let out = case_output(c, cfg, sensor, keep_records)
+                .with_context(|| format!("sweep case {}", c.id()))?;
             done();
-            Ok(CaseOutput {
-                index: c.index,
-                rows,
-                record: keep_records.then_some(rec),
-            })
+            Ok(out)
         })
         .collect()
 }
@@ -303,9 +361,11 @@ pub struct SweepReport {
     pub seed: u64,
     /// Wall time, s.
     pub seconds: f64,
-    /// The feature file.
+    /// The channel-level feature file.
     pub features: PathBuf,
-    /// The detection against the labels.
+    /// The record-level feature file.
+    pub record_features: PathBuf,
+    /// The records' blind decisions against their labels.
     pub confusion: spanlab_rerun::Confusion,
     /// The summary recording, if asked for.
     pub recorded: Option<spanlab_rerun::Finished>,
@@ -344,10 +404,7 @@ pub fn sweep(cfg: &WorkspaceConfig, req: &SweepRequest, log: Log) -> Result<Swee
         seed: sc.seed,
         ..cfg.sensor_for_simulation()?
     };
-    let mine: Vec<Case> = draw(&sc, &cfg.scenario)
-        .into_iter()
-        .filter(|c| c.index % shards == shard)
-        .collect();
+    let mine = draw_cases(&sc, cfg, &|i| i % shards == shard)?;
     let bar = log.bar(
         mine.len() as u64,
         "{elapsed_precise} [{bar:40}] {pos}/{len} scenarios ({per_sec}, eta {eta})",
@@ -356,15 +413,18 @@ pub fn sweep(cfg: &WorkspaceConfig, req: &SweepRequest, log: Log) -> Result<Swee
     let outputs = run_cases(&mine, cfg, &sensor, req.records, &|| bar.inc(1))?;
     bar.finish_and_clear();
     let seconds = t0.elapsed().as_secs_f64();
-    let part = req
-        .out
-        .join("features")
-        .join(format!("shard={shard}"))
-        .join("part-0.parquet");
-    let rows: Vec<&FeatureRow> = outputs.iter().flat_map(|o| &o.rows).collect();
-    let owned: Vec<FeatureRow> = rows.iter().map(|r| (*r).clone()).collect();
-    let mut df = feature_frame(&owned).map_err(|e| invalid(e.to_string()))?;
-    write_table(&mut df, &part)?;
+    let part_of = |table: &str| {
+        req.out
+            .join(table)
+            .join(format!("shard={shard}"))
+            .join("part-0.parquet")
+    };
+    let part = part_of("features");
+    let record_part = part_of("record_features");
+    let rows: Vec<FeatureRow> = outputs.iter().flat_map(|o| o.rows.clone()).collect();
+    write_channel_features(&rows, &part)?;
+    let record_rows: Vec<RecordFeatures> = outputs.iter().map(|o| o.record_row.clone()).collect();
+    write_record_features(&record_rows, &record_part)?;
     if req.records {
         let dir = req.out.join("records").join(format!("shard={shard}"));
         for rec in outputs.iter().filter_map(|o| o.record.as_ref()) {
@@ -406,7 +466,21 @@ pub fn sweep(cfg: &WorkspaceConfig, req: &SweepRequest, log: Log) -> Result<Swee
         seed: sc.seed,
         seconds,
         features: part,
-        confusion: spanlab_rerun::Confusion::of(&points),
+        record_features: record_part,
+        // The record-level blind decision against the labels.
+        confusion: spanlab_rerun::Confusion::of(
+            &outputs
+                .iter()
+                .map(|o| spanlab_rerun::SweepPoint {
+                    case: o.index as i64,
+                    tmd_present: o.record_row.labels.tmd_present,
+                    tmd_detected: o.record_row.decision.present,
+                    score: o.record_row.decision.probability,
+                    f_low_hz: None,
+                    f_high_hz: None,
+                })
+                .collect::<Vec<_>>(),
+        ),
         recorded,
     })
 }
@@ -423,11 +497,13 @@ impl SweepReport {
             "seconds": self.seconds,
             "scenarios_per_s": self.scenarios as f64 / self.seconds,
             "features": self.features,
+            "record_features": self.record_features,
             "records": req.records.then(|| req.out.join("records")),
         })
     }
 
-    /// The deterministic summary (counts, and the detection against the labels).
+    /// The deterministic summary (counts, and the records' blind decisions against the
+    /// labels).
     pub fn summary(&self, req: &SweepRequest) -> Value {
         let c = &self.confusion;
         json!({

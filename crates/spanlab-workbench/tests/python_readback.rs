@@ -1,5 +1,6 @@
-//! Python reads spanlab's tables as they are: pyarrow and polars read a feature table and a
-//! two-shard Hive-partitioned sweep, and check the schema and the row counts.
+//! Python reads spanlab's tables as they are: pyarrow and polars read a feature table, a
+//! two-shard Hive-partitioned sweep and both tables of a two-shard field sweep, and check
+//! the schema, its version and the row counts.
 //!
 //! Python comes from `SPANLAB_PYTHON` (`.ci/run` installs pyarrow and polars in a virtual
 //! environment), else `python3`. Without them the test prints a notice and passes, except
@@ -10,7 +11,9 @@ use std::process::Command;
 use spanlab_data::table::{feature_frame, write_table};
 use spanlab_identify::COLUMNS;
 use spanlab_model::Scenario;
-use spanlab_workbench::sweep::{SweepConfig, draw};
+use spanlab_workbench::WorkspaceConfig;
+use spanlab_workbench::log::{Log, Verbosity};
+use spanlab_workbench::sweep::{SweepConfig, SweepRequest, draw, sweep};
 
 mod common;
 use common::rows;
@@ -30,6 +33,28 @@ hive = pl.scan_parquet(spec["dir"] + "/**/*.parquet", hive_partitioning=True).co
 assert hive.height == spec["sweep_rows"], hive.height
 assert sorted(hive["shard"].unique().to_list()) == [0, 1], hive["shard"].unique()
 print("python read", t.num_rows, "rows and", hive.height, "sweep rows from", hive["shard"].n_unique(), "shards")
+# A two-shard field sweep: both tables, each read as one Hive-partitioned table by polars and
+# pyarrow, and every file read alike by both, with its schema version.
+import glob
+import pyarrow.dataset as ds
+for table, schema, rows in [("features", "spanlab.channel-features/2", None),
+                            ("record_features", "spanlab.record-features/1", spec["field_records"])]:
+    root = spec["field"] + "/" + table
+    files = sorted(glob.glob(root + "/shard=*/part-0.parquet"))
+    assert len(files) == 2, files
+    for f in files:
+        meta = pq.read_metadata(f).metadata
+        assert meta[b"spanlab.schema"].decode() == schema, meta
+        assert pl.from_arrow(pq.read_table(f)).equals(pl.read_parquet(f)), f
+    hive = pl.scan_parquet(root + "/**/*.parquet", hive_partitioning=True).collect()
+    arrow = ds.dataset(root, format="parquet", partitioning="hive").to_table()
+    assert arrow.num_rows == hive.height, (arrow.num_rows, hive.height)
+    assert sorted(hive["shard"].unique().to_list()) == [0, 1]
+    if rows is not None:
+        assert hive.height == rows, hive.height
+        assert hive["record"].n_unique() == rows
+        assert hive.schema["tmd_probability"] == pl.Float64 and hive.schema["family"] == pl.String
+    print("python read", table, "of the field sweep:", hive.height, "rows")
 "#;
 
 #[test]
@@ -74,14 +99,37 @@ fn pyarrow_and_polars_read_the_tables() {
         )
         .expect("write");
     }
+    let field = dir.join("field");
+    for shard in 0..2 {
+        sweep(
+            &WorkspaceConfig::default(),
+            &SweepRequest {
+                out: field.clone(),
+                spec: Some(
+                    concat!(
+                        env!("CARGO_MANIFEST_DIR"),
+                        "/../../pipelines/field-sweep.toml"
+                    )
+                    .into(),
+                ),
+                n: Some(6),
+                seed: Some(4),
+                shard: (shard, 2),
+                ..SweepRequest::default()
+            },
+            Log(Verbosity::Quiet),
+        )
+        .expect("field sweep");
+    }
     let rows = rows(&all);
     let file = dir.join("features.parquet");
     let mut df = feature_frame(&rows).expect("frame");
     write_table(&mut df, &file).expect("write");
     let spec = format!(
-        "{{\"file\": {:?}, \"dir\": {:?}, \"rows\": {}, \"sweep_rows\": {total}, \"columns\": [{}]}}",
+        "{{\"file\": {:?}, \"dir\": {:?}, \"field\": {:?}, \"field_records\": 6, \"rows\": {}, \"sweep_rows\": {total}, \"columns\": [{}]}}",
         file.to_string_lossy(),
         dir.join("sweep").to_string_lossy(),
+        field.to_string_lossy(),
         rows.len(),
         COLUMNS
             .iter()

@@ -1,12 +1,15 @@
 //! Tables: record round trips (CSV, Parquet), the feature schema against the README's
 //! column table, sweeps (shards, seeds).
 
+use spanlab_data::parquet::read_parquet;
 use spanlab_data::parquet::record_frame;
-use spanlab_data::table::{feature_frame, read_table, write_table};
+use spanlab_data::table::{SCHEMA_KEY, feature_frame, read_table, write_table};
 use spanlab_data::{ReadOptions, read_record};
 use spanlab_model::{ChannelKind, Scenario};
 use spanlab_signal::SensorModel;
-use spanlab_workbench::sweep::{SweepConfig, draw, measure};
+use spanlab_workbench::WorkspaceConfig;
+use spanlab_workbench::log::{Log, Verbosity};
+use spanlab_workbench::sweep::{SweepConfig, SweepReport, SweepRequest, draw, measure, sweep};
 
 mod common;
 use common::rows;
@@ -64,15 +67,15 @@ fn records_round_trip_through_csv_and_parquet() {
     }
 }
 
-/// The feature columns the README documents: the first column of the table under its
-/// "Feature table columns" heading, in order.
-fn readme_columns() -> Vec<String> {
+/// The columns the README documents under `heading`: the first column of the table that
+/// follows it, in order.
+fn readme_columns_under(heading: &str) -> Vec<String> {
     let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../README.md"))
         .expect("README.md");
     let section = readme
-        .split("### Feature table columns")
+        .split(heading)
         .nth(1)
-        .expect("a 'Feature table columns' section");
+        .unwrap_or_else(|| panic!("a '{heading}' section in the README"));
     section
         .lines()
         .skip_while(|l| !l.starts_with('|'))
@@ -81,6 +84,106 @@ fn readme_columns() -> Vec<String> {
         .filter_map(|l| l.split('|').nth(1))
         .map(|c| c.trim().trim_matches('`').to_string())
         .collect()
+}
+
+/// The channel-level feature columns the README documents.
+fn readme_columns() -> Vec<String> {
+    readme_columns_under("### Feature table columns")
+}
+
+fn column_names(df: &polars::prelude::DataFrame) -> Vec<String> {
+    df.get_column_names()
+        .iter()
+        .map(|n| n.to_string())
+        .collect()
+}
+
+/// A small field sweep written by `spanlab sweep`'s library call, shard `shard` of `shards`.
+fn field_sweep(out: &std::path::Path, n: usize, seed: u64, shard: (usize, usize)) -> SweepReport {
+    let spec = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../pipelines/field-sweep.toml"
+    );
+    sweep(
+        &WorkspaceConfig::default(),
+        &SweepRequest {
+            out: out.to_path_buf(),
+            spec: Some(spec.into()),
+            n: Some(n),
+            seed: Some(seed),
+            shard,
+            ..SweepRequest::default()
+        },
+        Log(Verbosity::Quiet),
+    )
+    .expect("field sweep")
+}
+
+#[test]
+fn record_level_tables_have_the_readme_columns_a_schema_version_and_the_truth() {
+    let out = tmp("field-sweep");
+    let report = field_sweep(&out, 12, 3, (0, 1));
+    let (df, meta) = read_parquet(&report.record_features).expect("read record table");
+    assert_eq!(
+        column_names(&df),
+        readme_columns_under("### Record-level feature columns"),
+        "the README's record-level table and the file differ"
+    );
+    assert_eq!(df.height(), 12, "one row per record");
+    let schema = |m: &[(String, String)]| {
+        m.iter()
+            .find(|(k, _)| k == SCHEMA_KEY)
+            .map(|(_, v)| v.clone())
+    };
+    assert_eq!(schema(&meta).as_deref(), Some("spanlab.record-features/1"));
+    let (channels, meta) = read_parquet(&report.features).expect("read channel table");
+    assert_eq!(schema(&meta).as_deref(), Some("spanlab.channel-features/2"));
+    assert_eq!(column_names(&channels), readme_columns());
+    // The truth: a TMD record has a family other than bare and its μ, tuning and damping
+    // over the optimum; a bare one none of them.
+    let present = df
+        .column("tmd_present")
+        .expect("col")
+        .bool()
+        .expect("bool")
+        .clone();
+    let family = df
+        .column("family")
+        .expect("col")
+        .str()
+        .expect("str")
+        .clone();
+    let mu = df
+        .column("tmd_mass_ratio")
+        .expect("col")
+        .f64()
+        .expect("f64")
+        .clone();
+    let blind = df.column("f0_prior_hz").expect("col");
+    assert_eq!(blind.null_count(), 12, "a blind sweep has no prior");
+    for k in 0..df.height() {
+        let tmd = present.get(k).expect("label");
+        assert_eq!(family.get(k) == Some("bare"), !tmd, "row {k}");
+        assert_eq!(mu.get(k).is_some(), tmd, "row {k}");
+        if let Some(m) = mu.get(k) {
+            assert!((0.005..=0.24).contains(&m), "row {k}: mu {m}");
+        }
+    }
+}
+
+#[test]
+fn field_sweep_shards_make_the_whole_record_table() {
+    let whole = field_sweep(&tmp("field-whole"), 6, 9, (0, 1));
+    let (all, _) = read_parquet(&whole.record_features).expect("whole");
+    let mut parts = Vec::new();
+    for shard in 0..2 {
+        let r = field_sweep(&tmp("field-parts"), 6, 9, (shard, 2));
+        parts.push(read_parquet(&r.record_features).expect("part").0);
+    }
+    let mut union = parts[0].vstack(&parts[1]).expect("stack");
+    union = union.sort(["record"], Default::default()).expect("sort");
+    let all = all.sort(["record"], Default::default()).expect("sort");
+    assert!(union.equals_missing(&all), "shards differ from the whole");
 }
 
 #[test]

@@ -209,6 +209,19 @@ impl State<'_> {
                 let rows = crate::features::rows(cfg, &select(&self.runs, &st.runs), None)?;
                 crate::features::write(&rows, &self.out.join(&st.file))?;
                 self.outputs.add("features", &st.file);
+                if let Some(file) = &st.record_file {
+                    let rows = select(&self.runs, &st.runs)
+                        .into_iter()
+                        .map(|r| {
+                            crate::features::record_row(r).with_context(|| {
+                                "the features stage's record_file: add an identify stage before it"
+                                    .to_string()
+                            })
+                        })
+                        .collect::<Result<Vec<_>>>()?;
+                    crate::features::write_records(&rows, &self.out.join(file))?;
+                    self.outputs.add("record_features", file);
+                }
             }
             Stage::Export(st) => {
                 for r in select(&self.runs, &st.runs) {
@@ -253,6 +266,7 @@ impl State<'_> {
                 report.check_streamed()?;
                 self.sweeps.push(report.summary(&req));
                 self.outputs.add("sweep", &st.dir.join("features"));
+                self.outputs.add("sweep", &st.dir.join("record_features"));
                 self.outputs.add("rrd", &st.dir.join("sweep.rrd"));
             }
             Stage::Log(st) => self.log_stage(st)?,

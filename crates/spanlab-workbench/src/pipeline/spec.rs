@@ -184,6 +184,10 @@ pub struct FeaturesStage {
     pub runs: Vec<String>,
     /// Output table, relative to the output folder: .parquet or .csv.
     pub file: PathBuf,
+    /// Also the record-level table (runs identified by an earlier stage), relative to the
+    /// output folder.
+    #[serde(default)]
+    pub record_file: Option<PathBuf>,
 }
 
 /// A record file format.
