@@ -165,7 +165,7 @@ pub fn write_record_features(rows: &[RecordFeatures], path: &Path) -> Result<(),
     let template = cells
         .first()
         .cloned()
-        .unwrap_or_else(|| RecordFeatures::empty_cells());
+        .unwrap_or_else(RecordFeatures::empty_cells);
     let mut cols = Vec::with_capacity(template.len());
     for (k, (name, kind)) in template.iter().enumerate() {
         let at = |r: &Vec<(String, Cell)>| r[k].1.clone();

@@ -202,6 +202,8 @@ pub struct ChannelAnalysis {
     pub ridges: Vec<Ridge>,
     /// The fundamental and its free-decay damping.
     pub fundamental: Fundamental,
+    /// The spectrogram's window length in seconds.
+    pub window_s: f64,
 }
 
 impl ChannelAnalysis {
@@ -213,7 +215,9 @@ impl ChannelAnalysis {
         cfg: &AnalysisConfig,
     ) -> Result<Self, SignalError> {
         let psd = cfg.psd(samples, fs_hz)?;
-        let spectrogram = Stft::new(&cfg.spectrogram(), fs_hz)?.spectrogram(samples)?;
+        let mut stft = Stft::new(&cfg.spectrogram(), fs_hz)?;
+        let window_s = stft.nperseg() as f64 / fs_hz;
+        let spectrogram = stft.spectrogram(samples)?;
         let mut ridges = track_ridges(&spectrogram, &cfg.ridge_options(fs_hz));
         ridges.sort_by_key(|r| std::cmp::Reverse(r.times_s.len()));
         ridges.truncate(cfg.max_ridges);
@@ -226,7 +230,20 @@ impl ChannelAnalysis {
             spectrogram,
             ridges,
             fundamental,
+            window_s,
         })
+    }
+
+    /// The channel with its spectra, for the split evidence.
+    pub fn spectra(&self) -> crate::detect::ChannelSpectra<'_> {
+        crate::detect::ChannelSpectra {
+            name: &self.name,
+            x: &self.samples,
+            fs_hz: self.fs_hz,
+            psd: &self.psd,
+            spectrogram: Some(&self.spectrogram),
+            window_s: self.window_s,
+        }
     }
 
     /// Duration of the record in seconds.

@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::analysis::{AnalysisConfig, Spectra};
+use crate::analysis::{AnalysisConfig, ChannelAnalysis, Spectra};
 use crate::trace::{Trace, trace_contrast_db};
 use spanlab_signal::{
     Detrend, PeakOptions, RidgeOptions, SignalError, Spectrogram, Spectrum, Window, find_peaks,
@@ -170,6 +170,10 @@ pub struct RecordResult {
     pub score: f64,
     /// Per channel.
     pub channels: Vec<ChannelResult>,
+    /// Whether the model's trace joined the channels' tests (their splits are then not the
+    /// PSD evidence alone).
+    #[serde(skip)]
+    pub with_trace: bool,
 }
 
 impl Split {
@@ -519,10 +523,31 @@ pub fn identify_record(
         .iter()
         .map(|(n, x)| identify_channel(n, x, fs_hz, cfg, analysis, trace))
         .collect::<Result<Vec<_>, _>>()?;
-    let score = results.iter().map(|c| c.split.score).fold(0.0, f64::max);
-    Ok(RecordResult {
-        tmd_present: score >= 0.5,
-        score,
-        channels: results,
-    })
+    Ok(RecordResult::of(results, trace.is_some()))
+}
+
+/// [`identify_record`] on channels already analysed (their PSDs and spectrograms reused).
+pub fn identify_analysed(
+    channels: &[&ChannelAnalysis],
+    cfg: &IdentifyConfig,
+    trace: Option<&Trace>,
+) -> Result<RecordResult, IdentifyError> {
+    let results = channels
+        .iter()
+        .map(|a| identify_spectra(&a.spectra(), cfg, trace))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(RecordResult::of(results, trace.is_some()))
+}
+
+impl RecordResult {
+    /// The record's decision from its channels': the highest score.
+    fn of(channels: Vec<ChannelResult>, with_trace: bool) -> Self {
+        let score = channels.iter().map(|c| c.split.score).fold(0.0, f64::max);
+        Self {
+            tmd_present: score >= 0.5,
+            score,
+            channels,
+            with_trace,
+        }
+    }
 }

@@ -8,10 +8,12 @@
 
 use serde::Serialize;
 use spanlab_model::{Channel, Labels};
-use spanlab_signal::{PeakOptions, energy, find_peaks};
+use spanlab_signal::{PeakOptions, Spectrum, energy, find_peaks};
 
-use crate::analysis::{AnalysisConfig, Fundamental};
-use crate::detect::{ChannelSpectra, IdentifyConfig, IdentifyError, identify_spectra};
+use crate::analysis::{AnalysisConfig, ChannelAnalysis, Fundamental};
+use crate::detect::{
+    ChannelResult, ChannelSpectra, IdentifyConfig, IdentifyError, identify_spectra,
+};
 
 /// One feature row.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -130,14 +132,73 @@ pub fn channel_features(
     analysis: &AnalysisConfig,
 ) -> Result<FeatureRow, IdentifyError> {
     let x = &channel.samples;
-    let fs = fs_hz;
     let err = |source| IdentifyError::Signal {
         channel: channel.name.clone(),
         source,
     };
-    let sp = analysis.spectra(x, fs).map_err(err)?;
-    let id = identify_spectra(&ChannelSpectra::new(&channel.name, x, fs, &sp), cfg, None)?;
-    let psd = &sp.psd;
+    let sp = analysis.spectra(x, fs_hz).map_err(err)?;
+    let id = identify_spectra(
+        &ChannelSpectra::new(&channel.name, x, fs_hz, &sp),
+        cfg,
+        None,
+    )?;
+    let fundamental = Fundamental::of(x, fs_hz, &sp.psd).map_err(err)?;
+    Ok(row(
+        record,
+        channel,
+        fs_hz,
+        labels,
+        cfg,
+        &sp.psd,
+        &fundamental,
+        &id,
+    ))
+}
+
+/// [`channel_features`] of a channel already analysed (`analysis`: its spectra and
+/// fundamental), with its split evidence `split` when the identification computed it with
+/// `cfg` and no trace (else computed here).
+pub fn analysed_channel_features(
+    record: &str,
+    channel: &Channel,
+    analysis: &ChannelAnalysis,
+    split: Option<&ChannelResult>,
+    labels: &Labels,
+    cfg: &IdentifyConfig,
+) -> Result<FeatureRow, IdentifyError> {
+    let fresh;
+    let id = match split {
+        Some(r) => r,
+        None => {
+            fresh = identify_spectra(&analysis.spectra(), cfg, None)?;
+            &fresh
+        }
+    };
+    Ok(row(
+        record,
+        channel,
+        analysis.fs_hz,
+        labels,
+        cfg,
+        &analysis.psd,
+        &analysis.fundamental,
+        id,
+    ))
+}
+
+/// The row from a channel's PSD, fundamental and split evidence.
+#[allow(clippy::too_many_arguments)]
+fn row(
+    record: &str,
+    channel: &Channel,
+    fs: f64,
+    labels: &Labels,
+    cfg: &IdentifyConfig,
+    psd: &Spectrum,
+    fundamental: &Fundamental,
+    id: &ChannelResult,
+) -> FeatureRow {
+    let x = &channel.samples;
     let f0 = cfg.f0_hz;
     let top = find_peaks(
         &psd.freqs_hz,
@@ -161,10 +222,9 @@ pub fn channel_features(
         band(1.1 * f0, 2.2 * f0),
         band(2.2 * f0, nyq),
     ];
-    let fundamental = Fundamental::of(x, fs, psd).map_err(err)?;
     let decay = fundamental.free_decay;
     let s = &id.split;
-    Ok(FeatureRow {
+    FeatureRow {
         record: record.to_string(),
         channel: channel.name.clone(),
         station_m: channel.position_m,
@@ -188,7 +248,7 @@ pub fn channel_features(
         free_decay_damping_ratio: decay.map(|d| d.damping_ratio),
         free_decay_fit_r2: decay.map(|d| d.r_squared),
         fs_hz: fs,
-    })
+    }
 }
 
 /// Features of consecutive windows of `window_s` seconds (hop: half a window), each row with

@@ -37,9 +37,12 @@ pub use blind::{
 };
 pub use detect::{
     ChannelResult, ChannelSpectra, IdentifyConfig, IdentifyError, RecordResult, Split,
-    identify_channel, identify_record, identify_spectra, invert_split, logistic,
+    identify_analysed, identify_channel, identify_record, identify_spectra, invert_split, logistic,
 };
-pub use features::{CHANNEL_SCHEMA, COLUMNS, FeatureRow, channel_features, windowed_features};
+pub use features::{
+    CHANNEL_SCHEMA, COLUMNS, FeatureRow, analysed_channel_features, channel_features,
+    windowed_features,
+};
 pub use record_features::{Cell, EVIDENCE_TESTS, RECORD_SCHEMA, RecordFeatures, record_features};
 pub use trace::{Trace, trace_contrast_db};
 pub use two_dof::{PairPoles, TwoDof, den_hartog, invert_pair};

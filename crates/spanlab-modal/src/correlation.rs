@@ -13,7 +13,7 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 use realfft::num_complex::Complex;
-use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
+use realfft::{ComplexToReal, RealToComplex};
 
 /// Correlations of `l` channels against `r` reference channels for lags 0 … L.
 #[derive(Debug, Clone, PartialEq)]
@@ -49,9 +49,8 @@ pub fn correlations(channels: &[&[f64]], refs: &[usize], max_lag: usize) -> Corr
     let m = fft_size(max_lag);
     let block = m - max_lag;
     let bins = m / 2 + 1;
-    let mut planner = RealFftPlanner::<f64>::new();
-    let fwd: Arc<dyn RealToComplex<f64>> = planner.plan_fft_forward(m);
-    let inv: Arc<dyn ComplexToReal<f64>> = planner.plan_fft_inverse(m);
+    let fwd: Arc<dyn RealToComplex<f64>> = spanlab_signal::plans::real_forward(m);
+    let inv: Arc<dyn ComplexToReal<f64>> = spanlab_signal::plans::real_inverse(m);
     // The blocks' products are summed per group of blocks in parallel, then added up.
     let starts: Vec<usize> = (0..n).step_by(block).collect();
     let per_group = starts

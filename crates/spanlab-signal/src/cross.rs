@@ -3,7 +3,6 @@
 //! the diagonal G_aa is each channel's Welch PSD.
 
 use rayon::prelude::*;
-use realfft::RealFftPlanner;
 use rustfft::num_complex::Complex64;
 
 use crate::error::{SignalError, check_finite};
@@ -86,7 +85,7 @@ pub fn cross_spectral_matrix_thinned(
     let nfft = cfg.nfft.unwrap_or(nperseg).max(nperseg);
     let w = cfg.window.coefficients(nperseg);
     let s2: f64 = w.iter().map(|v| v * v).sum();
-    let fft = RealFftPlanner::<f64>::new().plan_fft_forward(nfft);
+    let fft = crate::plans::real_forward(nfft);
     let bins = nfft / 2 + 1;
     // Groups of segments are summed in parallel; each sums the upper triangle (b ≥ a) of
     // the Hermitian matrix, mirrored at the end.

@@ -1,7 +1,6 @@
 //! Single-mode estimates from a record: the fundamental (lowest prominent spectral peak)
 //! and the damping ratio of a mode from its free decay.
 
-use rustfft::FftPlanner;
 use rustfft::num_complex::Complex64;
 use serde::Serialize;
 
@@ -74,9 +73,8 @@ pub fn free_decay_damping(
     let mean = x.iter().sum::<f64>() / n as f64;
     // Zero-padded to twice the length: the band-pass is a linear, not a circular, filter.
     let nfft = (2 * n).next_power_of_two();
-    let mut planner = FftPlanner::new();
-    let fwd = planner.plan_fft_forward(nfft);
-    let inv = planner.plan_fft_inverse(nfft);
+    let fwd = crate::plans::complex_forward(nfft);
+    let inv = crate::plans::complex_inverse(nfft);
     let mut buf: Vec<Complex64> = x.iter().map(|v| Complex64::new(v - mean, 0.0)).collect();
     buf.resize(nfft, Complex64::new(0.0, 0.0));
     fwd.process(&mut buf);

@@ -17,6 +17,7 @@ pub mod decay;
 pub mod energy;
 pub mod error;
 pub mod peaks;
+pub mod plans;
 pub mod ridges;
 pub mod sensor;
 pub mod spectrum;

@@ -47,46 +47,71 @@ fn db(v: f64) -> f64 {
 /// Local maxima of a non-negative spectrum (e.g. a PSD), strongest first. Frequencies and
 /// values are refined by a parabola through the bin and its neighbours on the dB scale
 /// (exact for a Gaussian-shaped peak, which a Hann-windowed line nearly is).
+///
+/// `freqs_hz` ascend. The comparisons run on the values themselves (the dB scale is
+/// monotonic in them, with every value ≤ 0 at −300 dB): logarithms are taken only for the
+/// peaks found, so a spectrogram's many frames cost a pass each.
 pub fn find_peaks(freqs_hz: &[f64], values: &[f64], opts: &PeakOptions) -> Vec<Peak> {
     let n = values.len().min(freqs_hz.len());
     if n < 3 {
         return Vec::new();
     }
-    let d: Vec<f64> = values[..n].iter().map(|v| db(*v)).collect();
+    // Ordered as their dB values are: ≤ 0 sits with 1e-30 (−300 dB).
+    let key = |v: f64| if v > 0.0 { v } else { 1e-30 };
+    let v = &values[..n];
     let df = freqs_hz[1] - freqs_hz[0];
+    // Candidate bins: 1..n-1 within [f_min, f_max].
+    let first = freqs_hz[..n].partition_point(|f| *f < opts.f_min_hz).max(1);
+    let last = freqs_hz[..n]
+        .partition_point(|f| *f <= opts.f_max_hz)
+        .min(n - 1);
+    // The prominence as a ratio of values, a little below the limit (the dB test decides).
+    let min_ratio = 10f64.powf(opts.min_prominence_db / 10.0) * (1.0 - 1e-9);
     let mut peaks = Vec::new();
-    for i in 1..n - 1 {
-        if !(d[i] > d[i - 1] && d[i] >= d[i + 1]) {
-            continue;
-        }
-        let f = freqs_hz[i];
-        if f < opts.f_min_hz || f > opts.f_max_hz {
+    for i in first..last {
+        let c = key(v[i]);
+        if !(c > key(v[i - 1]) && c >= key(v[i + 1])) {
             continue;
         }
         // Prominence: lowest point on each side before a higher sample (or the edge).
-        let mut left = d[i];
+        let mut left = i;
         let mut j = i;
         while j > 0 {
             j -= 1;
-            if d[j] > d[i] {
+            let kj = key(v[j]);
+            if kj > c {
                 break;
             }
-            left = left.min(d[j]);
+            if kj < key(v[left]) {
+                left = j;
+            }
         }
-        let mut right = d[i];
+        let mut right = i;
         let mut j = i;
         while j + 1 < n {
             j += 1;
-            if d[j] > d[i] {
+            let kj = key(v[j]);
+            if kj > c {
                 break;
             }
-            right = right.min(d[j]);
+            if kj < key(v[right]) {
+                right = j;
+            }
         }
-        let prominence = d[i] - left.max(right);
+        let base = if key(v[left]) >= key(v[right]) {
+            left
+        } else {
+            right
+        };
+        // Clearly below the prominence asked for: no logarithm needed.
+        if c < key(v[base]) * min_ratio {
+            continue;
+        }
+        let prominence = db(v[i]) - db(v[base]);
         if prominence < opts.min_prominence_db {
             continue;
         }
-        let (a, b, c) = (d[i - 1], d[i], d[i + 1]);
+        let (a, b, c) = (db(v[i - 1]), db(v[i]), db(v[i + 1]));
         let den = a - 2.0 * b + c;
         let delta = if den < 0.0 {
             (0.5 * (a - c) / den).clamp(-0.5, 0.5)
@@ -95,7 +120,7 @@ pub fn find_peaks(freqs_hz: &[f64], values: &[f64], opts: &PeakOptions) -> Vec<P
         };
         let peak_db = b - 0.25 * (a - c) * delta;
         peaks.push(Peak {
-            freq_hz: f + delta * df,
+            freq_hz: freqs_hz[i] + delta * df,
             value: 10f64.powf(peak_db / 10.0),
             prominence_db: prominence,
             bin: i,
@@ -104,4 +129,91 @@ pub fn find_peaks(freqs_hz: &[f64], values: &[f64], opts: &PeakOptions) -> Vec<P
     peaks.sort_by(|p, q| q.value.total_cmp(&p.value));
     peaks.truncate(opts.max_peaks);
     peaks
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// The definition, naively: every bin in dB, each local maximum's walks on that scale.
+    fn naive(freqs_hz: &[f64], values: &[f64], opts: &PeakOptions) -> Vec<Peak> {
+        let n = values.len();
+        let d: Vec<f64> = values.iter().map(|v| db(*v)).collect();
+        let df = freqs_hz[1] - freqs_hz[0];
+        let mut peaks = Vec::new();
+        for i in 1..n - 1 {
+            let f = freqs_hz[i];
+            if !(d[i] > d[i - 1] && d[i] >= d[i + 1]) || f < opts.f_min_hz || f > opts.f_max_hz {
+                continue;
+            }
+            let walk = |step: &dyn Fn(usize) -> Option<usize>| {
+                let (mut low, mut j) = (d[i], i);
+                while let Some(k) = step(j) {
+                    if d[k] > d[i] {
+                        break;
+                    }
+                    low = low.min(d[k]);
+                    j = k;
+                }
+                low
+            };
+            let left = walk(&|j| j.checked_sub(1));
+            let right = walk(&|j| (j + 1 < n).then_some(j + 1));
+            let prominence = d[i] - left.max(right);
+            if prominence < opts.min_prominence_db {
+                continue;
+            }
+            let (a, b, c) = (d[i - 1], d[i], d[i + 1]);
+            let den = a - 2.0 * b + c;
+            let delta = if den < 0.0 {
+                (0.5 * (a - c) / den).clamp(-0.5, 0.5)
+            } else {
+                0.0
+            };
+            let peak_db = b - 0.25 * (a - c) * delta;
+            peaks.push(Peak {
+                freq_hz: f + delta * df,
+                value: 10f64.powf(peak_db / 10.0),
+                prominence_db: prominence,
+                bin: i,
+            });
+        }
+        peaks.sort_by(|p, q| q.value.total_cmp(&p.value));
+        peaks.truncate(opts.max_peaks);
+        peaks
+    }
+
+    #[test]
+    fn the_value_scale_search_finds_what_the_db_walk_finds() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for case in 0..2000 {
+            let n = rng.random_range(3..200);
+            let freqs: Vec<f64> = (0..n).map(|k| 0.25 * k as f64).collect();
+            // Noise over a few lines, with zeros, ties and plateaus now and then.
+            let values: Vec<f64> = (0..n)
+                .map(|k| {
+                    let f = 0.25 * k as f64;
+                    let lines = 1e3 / (1.0 + (f - 7.0).powi(2)) + 1e2 / (1.0 + (f - 21.0).powi(2));
+                    match rng.random_range(0..20) {
+                        0 => 0.0,
+                        1 => 1.0,
+                        _ => lines * rng.random_range(0.2..5.0),
+                    }
+                })
+                .collect();
+            let opts = PeakOptions {
+                f_min_hz: rng.random_range(0.0..10.0),
+                f_max_hz: rng.random_range(10.0..60.0),
+                min_prominence_db: rng.random_range(0.0..12.0),
+                max_peaks: rng.random_range(1..10),
+            };
+            assert_eq!(
+                find_peaks(&freqs, &values, &opts),
+                naive(&freqs, &values, &opts),
+                "case {case}"
+            );
+        }
+    }
 }

@@ -86,13 +86,16 @@ pub fn track_ridges(s: &Spectrogram, opts: &RidgeOptions) -> Vec<Ridge> {
     }
     let mut open: Vec<Open> = Vec::new();
     let mut done: Vec<Ridge> = Vec::new();
+    let mut taken: Vec<bool> = Vec::new();
+    let range = 10f64.powf(-opts.dynamic_range_db / 10.0);
     for (k, &t) in s.times_s.iter().enumerate() {
         let mut peaks = find_peaks(&s.freqs_hz, s.frame(k), &opts.peaks);
         if let Some(top) = peaks.first().map(|p| p.value) {
-            let floor = top * 10f64.powf(-opts.dynamic_range_db / 10.0);
+            let floor = top * range;
             peaks.retain(|p| p.value >= floor);
         }
-        let mut taken = vec![false; open.len()];
+        taken.clear();
+        taken.resize(open.len(), false);
         for p in peaks {
             let best = open
                 .iter()
@@ -125,11 +128,19 @@ pub fn track_ridges(s: &Spectrogram, opts: &RidgeOptions) -> Vec<Ridge> {
                 }),
             }
         }
-        let (keep, closed): (Vec<Open>, Vec<Open>) = open
-            .into_iter()
-            .partition(|o| k - o.last_frame <= opts.max_gap_frames);
-        done.extend(closed.into_iter().map(|o| o.ridge));
-        open = keep;
+        // Ridges that end here: kept when long enough (in closing order, as the sort below
+        // is stable).
+        let mut i = 0;
+        while i < open.len() {
+            if k - open[i].last_frame > opts.max_gap_frames {
+                let o = open.remove(i);
+                if o.ridge.times_s.len() >= opts.min_frames {
+                    done.push(o.ridge);
+                }
+            } else {
+                i += 1;
+            }
+        }
     }
     done.extend(open.into_iter().map(|o| o.ridge));
     done.retain(|r| r.times_s.len() >= opts.min_frames);

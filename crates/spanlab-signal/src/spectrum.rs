@@ -3,8 +3,7 @@
 
 use std::sync::Arc;
 
-use realfft::{RealFftPlanner, RealToComplex};
-use rustfft::FftPlanner;
+use realfft::RealToComplex;
 use rustfft::num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
@@ -78,7 +77,7 @@ impl SegmentPsd {
         }
         let w = window.coefficients(nperseg);
         let s2: f64 = w.iter().map(|v| v * v).sum();
-        let fft = RealFftPlanner::<f64>::new().plan_fft_forward(nfft);
+        let fft = crate::plans::real_forward(nfft);
         let scratch = fft.make_scratch_vec();
         Ok(Self {
             nperseg,
@@ -144,7 +143,7 @@ pub fn paper_psd(x: &[f64], fs_hz: f64) -> Result<Spectrum, SignalError> {
             window: 1,
         });
     }
-    let fft = FftPlanner::new().plan_fft_forward(n);
+    let fft = crate::plans::complex_forward(n);
     let mut buf: Vec<Complex64> = x.iter().map(|v| Complex64::new(*v, 0.0)).collect();
     fft.process(&mut buf);
     Ok(Spectrum {

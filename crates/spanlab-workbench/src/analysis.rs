@@ -1,7 +1,9 @@
 //! The spectra and the identification of a run, with the workspace's `[analysis]` and
 //! `[identify]` settings.
 
-use spanlab_identify::{ChannelAnalysis, IdentifyConfig, TmdDecision, identify_record};
+use spanlab_identify::{
+    ChannelAnalysis, IdentifyConfig, TmdDecision, identify_analysed, identify_record,
+};
 
 use crate::config::WorkspaceConfig;
 use crate::error::{Context, Result};
@@ -68,14 +70,30 @@ pub fn identify(cfg: &WorkspaceConfig, run: &mut Run, use_trace: bool) -> Result
             })?;
     }
     let id_cfg = identify_config(cfg, run)?;
-    let channels: Vec<(&str, &[f64])> = run
-        .record
-        .structure_channels()
-        .map(|c| (c.name.as_str(), c.samples.as_slice()))
-        .collect();
     let trace = if use_trace { run.trace.as_ref() } else { None };
-    let mut result = identify_record(&channels, run.record.fs_hz, &id_cfg, &cfg.analysis, trace)
-        .with_context(|| format!("identifying run `{}`", run.id()))?;
+    let mut result = match run.analysis.as_deref() {
+        // The spectra `analyse` computed, for the structure channels.
+        Some(an) => {
+            let structure: Vec<&ChannelAnalysis> = run
+                .record
+                .channels
+                .iter()
+                .zip(an)
+                .filter(|(c, _)| c.on_structure())
+                .map(|(_, a)| a)
+                .collect();
+            identify_analysed(&structure, &id_cfg, trace)
+        }
+        None => {
+            let channels: Vec<(&str, &[f64])> = run
+                .record
+                .structure_channels()
+                .map(|c| (c.name.as_str(), c.samples.as_slice()))
+                .collect();
+            identify_record(&channels, run.record.fs_hz, &id_cfg, &cfg.analysis, trace)
+        }
+    }
+    .with_context(|| format!("identifying run `{}`", run.id()))?;
     let decision = match (blind, &modes) {
         (Some(d), _) => d,
         (None, Ok(m)) => crate::detection::decide(run, m, Some(&result)),

@@ -5,8 +5,8 @@
 use std::path::Path;
 
 use spanlab_identify::{
-    FeatureRow, IdentifyConfig, RecordFeatures, channel_features, record_features,
-    windowed_features,
+    FeatureRow, IdentifyConfig, RecordFeatures, analysed_channel_features, channel_features,
+    record_features, windowed_features,
 };
 
 use crate::analysis::identify_config;
@@ -23,13 +23,28 @@ pub fn rows_of(
     window_s: Option<f64>,
 ) -> Result<Vec<FeatureRow>> {
     let rec = &run.record;
+    // The identification's PSD evidence, when it is that of `id_cfg` without the trace.
+    let splits = run
+        .identification
+        .as_ref()
+        .filter(|r| {
+            !r.with_trace
+                && run.identify.f0_hz == id_cfg.f0_hz
+                && run.identify.tail_s == id_cfg.tail_s
+        })
+        .map(|r| &r.channels[..])
+        .unwrap_or_default();
     let mut rows = Vec::new();
-    for c in &rec.channels {
+    for (k, c) in rec.channels.iter().enumerate() {
         let ctx = || format!("record `{}`, channel `{}`", rec.id, c.name);
-        rows.push(
-            channel_features(&rec.id, c, rec.fs_hz, &rec.labels, id_cfg, &cfg.analysis)
-                .with_context(ctx)?,
-        );
+        let row = match run.analysis.as_deref().and_then(|a| a.get(k)) {
+            Some(a) => {
+                let split = splits.iter().find(|r| r.name == c.name);
+                analysed_channel_features(&rec.id, c, a, split, &rec.labels, id_cfg)
+            }
+            None => channel_features(&rec.id, c, rec.fs_hz, &rec.labels, id_cfg, &cfg.analysis),
+        };
+        rows.push(row.with_context(ctx)?);
         if let Some(w) = window_s {
             rows.extend(
                 windowed_features(&rec.id, c, rec.fs_hz, &rec.labels, id_cfg, &cfg.analysis, w)
