@@ -1,19 +1,37 @@
 #!/usr/bin/env bash
-# 10,000-scenario sweep with features, end to end (simulate, G-Link-200 sensor model, feature
-# rows, Parquet), on all cores; prints the wall time and scenarios per second.
-# Run from the repository root: bash benches/sweep.sh
+# 10,000-scenario sweeps with features, end to end (simulate, G-Link-200 sensor model, blind
+# analysis, channel and record-level feature rows, Parquet), on all cores: the lab sweep (the
+# paper's beam) and the field sweep (pipelines/field-sweep.toml), each timed, and their ratio.
+# Run from the repository root: bash benches/sweep.sh [N]
 set -euo pipefail
+n="${1:-10000}"
 cargo build --release -q -p spanlab-cli
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 bin="${CARGO_TARGET_DIR:-target}/release/spanlab"
-start=$(date +%s.%N)
-"$bin" sweep --out "$out" --n 10000 --seed 1 --json -q > "$out/summary.json"
-end=$(date +%s.%N)
-python3 - "$out/summary.json" "$start" "$end" <<'PY'
+run() { # name, extra args...
+    local name=$1
+    shift
+    local start end
+    start=$(date +%s.%N)
+    "$bin" sweep --out "$out/$name" --n "$n" --seed 1 --json -q "$@" > "$out/$name.json"
+    end=$(date +%s.%N)
+    echo "$name $start $end"
+}
+{
+    run lab
+    run field --spec pipelines/field-sweep.toml
+} > "$out/times"
+python3 - "$out" <<'PY'
 import json, sys
-s = json.load(open(sys.argv[1]))
-wall = float(sys.argv[3]) - float(sys.argv[2])
-print(f"{s['scenarios']} scenarios, {s['rows']} feature rows in {wall:.1f} s wall "
-      f"({s['scenarios'] / wall:.0f} scenarios/s; {s['scenarios_per_s']:.0f}/s inside the sweep)")
+out = sys.argv[1]
+walls = {}
+for line in open(out + "/times"):
+    name, start, end = line.split()
+    s = json.load(open(f"{out}/{name}.json"))
+    walls[name] = float(end) - float(start)
+    print(f"{name:>5}: {s['scenarios']} scenarios, {s['rows']} channel rows and "
+          f"{s['scenarios']} record rows in {walls[name]:.1f} s wall "
+          f"({s['scenarios'] / walls[name]:.0f} scenarios/s)")
+print(f"field / lab wall time: {walls['field'] / walls['lab']:.2f}")
 PY

@@ -10,7 +10,7 @@
 use serde::Serialize;
 use spanlab_modal::{ModalResult, mac};
 use spanlab_model::Labels;
-use spanlab_signal::Spectrum;
+use spanlab_signal::{WelchConfig, welch};
 
 use crate::analysis::ChannelAnalysis;
 use crate::blind::{Estimate, F0Prior, TmdDecision, Verdict};
@@ -44,8 +44,9 @@ pub struct ModeSummary {
     pub frequency_spread: f64,
 }
 
-/// The shape of the channels' mean PSD around the fundamental: a lone mode is a narrow
-/// peak; a TMD pair two peaks with a dip between; a Den Hartog TMD a wide flat plateau.
+/// The shape of the channels' mean PSD around the fundamental, at a resolution of 1 % of
+/// f0: a lone mode is a narrow peak; a TMD pair two peaks with a dip between; a Den Hartog
+/// TMD a wide flat plateau.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Plateau {
     /// The strongest PSD line within [0.7, 1.4] f0, Hz.
@@ -60,6 +61,19 @@ pub struct Plateau {
     /// The deepest dip between the two strongest of those, dB below the lower of them (0:
     /// one peak).
     pub dip_db: f64,
+    /// The single mode that fits the plateau best.
+    pub single_mode: Option<SingleMode>,
+}
+
+/// A single mode fitted to the plateau.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SingleMode {
+    /// Its frequency, Hz.
+    pub frequency_hz: f64,
+    /// Its damping ratio.
+    pub damping_ratio: f64,
+    /// The RMS misfit over the plateau, dB.
+    pub misfit_db: f64,
 }
 
 /// One record-level row.
@@ -171,34 +185,59 @@ pub fn record_features(
     }
 }
 
-/// The mean of the channels' PSDs, each scaled to its own peak in [0.7, 1.4] f0.
-fn plateau(structure: &[&ChannelAnalysis], f0_hz: f64) -> Option<Plateau> {
-    let first = &structure.first()?.psd;
-    if !(f0_hz.is_finite() && f0_hz > 0.0) {
+/// Frequency resolution of the plateau's PSD, as a fraction of f0 (a light TMD's pair is
+/// f0·√μ apart: 7 % at μ = 0.005).
+const FINE_RESOLUTION: f64 = 0.01;
+
+/// The channels' mean PSD around f0 at a resolution of [`FINE_RESOLUTION`]·f0 (Welch, Hann,
+/// half overlap; coarser when the record is shorter than four such segments), each channel
+/// scaled to its own peak in [0.7, 1.4] f0. Returns the band's frequencies and values.
+fn fine_mean_psd(structure: &[&ChannelAnalysis], f0_hz: f64) -> Option<(Vec<f64>, Vec<f64>)> {
+    let first = structure.first()?;
+    let fs = first.fs_hz;
+    if !(f0_hz.is_finite() && f0_hz > 0.0 && 1.4 * f0_hz < 0.5 * fs) {
         return None;
     }
+    let n = first.samples.len();
+    let want = (fs / (FINE_RESOLUTION * f0_hz)).round() as usize;
+    let nperseg = want.min(n / 4).max(16);
+    if n < nperseg {
+        return None;
+    }
+    let cfg = WelchConfig {
+        nperseg,
+        ..WelchConfig::default()
+    };
     let (lo, hi) = (0.7 * f0_hz, 1.4 * f0_hz);
-    let band: Vec<usize> = (0..first.freqs_hz.len())
-        .filter(|&k| (lo..=hi).contains(&first.freqs_hz[k]))
-        .collect();
-    if band.len() < 3 {
-        return None;
-    }
-    let mut mean = vec![0.0; first.values.len()];
+    let mut freqs = Vec::new();
+    let mut mean: Vec<f64> = Vec::new();
     for a in structure {
-        let psd: &Spectrum = &a.psd;
-        if psd.values.len() != mean.len() {
+        let psd = welch(&a.samples, fs, &cfg).ok()?;
+        let band: Vec<usize> = (0..psd.freqs_hz.len())
+            .filter(|&k| (lo..=hi).contains(&psd.freqs_hz[k]))
+            .collect();
+        if band.len() < 5 {
             return None;
         }
         let top = band.iter().map(|&k| psd.values[k]).fold(0.0, f64::max);
-        if top > 0.0 {
-            for (m, v) in mean.iter_mut().zip(&psd.values) {
-                *m += v / top;
-            }
+        if top <= 0.0 {
+            continue;
+        }
+        if mean.is_empty() {
+            freqs = band.iter().map(|&k| psd.freqs_hz[k]).collect();
+            mean = vec![0.0; band.len()];
+        }
+        for (m, &k) in mean.iter_mut().zip(&band) {
+            *m += psd.values[k] / top;
         }
     }
-    let f = &first.freqs_hz;
-    let &k0 = band.iter().max_by(|a, b| mean[**a].total_cmp(&mean[**b]))?;
+    (!mean.is_empty()).then_some((freqs, mean))
+}
+
+fn plateau(structure: &[&ChannelAnalysis], f0_hz: f64) -> Option<Plateau> {
+    let (f, mean) = fine_mean_psd(structure, f0_hz)?;
+    let df = f[1] - f[0];
+    let k0 = (0..mean.len()).max_by(|a, b| mean[*a].total_cmp(&mean[*b]))?;
     let top = mean[k0];
     if top <= 0.0 {
         return None;
@@ -212,12 +251,10 @@ fn plateau(structure: &[&ChannelAnalysis], f0_hz: f64) -> Option<Plateau> {
             b += 1;
         }
         // One bin more than the span: a lone bin is one bin wide.
-        (f[b] - f[a] + first.df_hz()) / f[k0]
+        (f[b] - f[a] + df) / f[k0]
     };
-    let maxima: Vec<usize> = band
-        .iter()
-        .copied()
-        .filter(|&k| k > 0 && k + 1 < mean.len() && mean[k] > mean[k - 1] && mean[k] >= mean[k + 1])
+    let maxima: Vec<usize> = (1..mean.len().saturating_sub(1))
+        .filter(|&k| mean[k] > mean[k - 1] && mean[k] >= mean[k + 1])
         .filter(|&k| mean[k] >= top * 10f64.powf(-0.6))
         .collect();
     let mut strongest = maxima.clone();
@@ -230,13 +267,78 @@ fn plateau(structure: &[&ChannelAnalysis], f0_hz: f64) -> Option<Plateau> {
         }
         _ => 0.0,
     };
+    let single = single_mode_fit(&f, &mean, f[k0]);
     Some(Plateau {
         peak_hz: f[k0],
         half_power_width: width(0.5),
         width_10db: width(0.1),
         peaks_within_6db: maxima.len() as u64,
         dip_db,
+        single_mode: single,
     })
+}
+
+/// The best single mode over the plateau: A·r⁴/((1 − r²)² + (2ξr)²) + N (a mode's
+/// acceleration under white force, over a flat floor), r = f/f_n, by a grid over f_n
+/// (±15 % of the peak) and ξ (0.1–30 %, log-spaced) with A, N ≥ 0 by weighted least squares
+/// (relative errors). A TMD's merged pair is flatter on top and steeper on the skirts than
+/// any single mode: its misfit is larger.
+fn single_mode_fit(f: &[f64], s: &[f64], peak_hz: f64) -> Option<SingleMode> {
+    let mut best: Option<(f64, SingleMode)> = None;
+    for i in 0..=60 {
+        let fn_hz = peak_hz * (0.85 + 0.3 * i as f64 / 60.0);
+        for j in 0..=40 {
+            let xi = 0.001 * 300f64.powf(j as f64 / 40.0);
+            let g: Vec<f64> = f
+                .iter()
+                .map(|&fk| {
+                    let r = fk / fn_hz;
+                    r.powi(4) / ((1.0 - r * r).powi(2) + (2.0 * xi * r).powi(2))
+                })
+                .collect();
+            // Minimise Σ ((A g + N − S)/S)²: normal equations in (A, N).
+            let (mut gg, mut gn, mut nn, mut gs, mut ns) = (0.0, 0.0, 0.0, 0.0, 0.0);
+            for (gk, sk) in g.iter().zip(s) {
+                let w = 1.0 / (sk * sk).max(f64::MIN_POSITIVE);
+                gg += w * gk * gk;
+                gn += w * gk;
+                nn += w;
+                gs += w * gk * sk;
+                ns += w * sk;
+            }
+            let det = gg * nn - gn * gn;
+            let (mut amp, mut floor) = if det.abs() > 1e-300 {
+                ((gs * nn - gn * ns) / det, (gg * ns - gn * gs) / det)
+            } else {
+                (0.0, 0.0)
+            };
+            if floor < 0.0 || amp < 0.0 {
+                floor = 0.0;
+                amp = (gs / gg).max(0.0);
+            }
+            let misfit = (g
+                .iter()
+                .zip(s)
+                .map(|(gk, sk)| {
+                    let m = (amp * gk + floor).max(f64::MIN_POSITIVE);
+                    (10.0 * (m / sk.max(f64::MIN_POSITIVE)).log10()).powi(2)
+                })
+                .sum::<f64>()
+                / g.len() as f64)
+                .sqrt();
+            if best.as_ref().is_none_or(|(m, _)| misfit < *m) {
+                best = Some((
+                    misfit,
+                    SingleMode {
+                        frequency_hz: fn_hz,
+                        damping_ratio: xi,
+                        misfit_db: misfit,
+                    },
+                ));
+            }
+        }
+    }
+    best.map(|(_, m)| m)
 }
 
 fn value(e: &Option<Estimate>) -> Cell {
@@ -389,6 +491,19 @@ impl RecordFeatures {
             Cell::Num(p.map(|p| p.peaks_within_6db as f64)),
         ));
         c.push(("psd_dip_db".into(), Cell::Num(p.map(|p| p.dip_db))));
+        let m = p.and_then(|p| p.single_mode);
+        c.push((
+            "single_mode_over_f0".into(),
+            Cell::Num(m.map(|m| m.frequency_hz / self.f0_hz)),
+        ));
+        c.push((
+            "single_mode_damping_ratio".into(),
+            Cell::Num(m.map(|m| m.damping_ratio)),
+        ));
+        c.push((
+            "single_mode_misfit_db".into(),
+            Cell::Num(m.map(|m| m.misfit_db)),
+        ));
         c
     }
 }
