@@ -1,10 +1,11 @@
 """Train a TMD classifier on one field sweep and evaluate it on an independent one.
 
-The record-level feature table of `spanlab sweep --spec pipelines/field-sweep.toml`
-(record_features/shard=*/part-0.parquet, one row per record) is read with polars; a
-gradient-boosting classifier (scikit-learn) is trained on every numeric column except the
-labels and evaluated on a draw with another seed. Prints the confusion matrix and the
-accuracy per family; `--json FILE` also writes them for scripts and tests.
+The two tables of `spanlab sweep --spec pipelines/field-sweep.toml` are read with polars:
+the record-level rows (record_features/shard=*/part-0.parquet) and, joined to them, the
+largest and smallest value over the record's stations of every channel-level feature
+(features/shard=*/part-0.parquet). A gradient-boosting classifier (scikit-learn) is trained
+on every numeric column except the labels and evaluated on a draw with another seed.
+Prints the confusion matrix and the accuracy per family; `--json FILE` also writes them.
 
     python examples/classifier.py --train out/train --test out/test
     python examples/classifier.py --spanlab target/release/spanlab --n-train 2000 --n-test 1000
@@ -15,6 +16,7 @@ With `--spanlab`, the two draws are made first (seeds --seed-train and --seed-te
 import argparse
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -39,11 +41,40 @@ LABELS = [
 ]
 # Identity and partition columns.
 IDENTITY = ["record", "level", "shard"]
+# The channel table's labels (the moving load's and the TMD's truth) and identity.
+CHANNEL_NOT_FEATURES = [
+    "record",
+    "channel",
+    "level",
+    "station_m",
+    "window_start_s",
+    "tmd_present",
+    "mass_kg",
+    "speed_m_per_s",
+    "tmd_mass_kg",
+    "tmd_frequency_hz",
+    "tmd_damping_ratio",
+    "roughness_rms_m",
+    "fs_hz",
+    "shard",
+]
 
 
 def read(folder):
-    path = os.path.join(folder, "record_features", "**", "*.parquet")
-    return pl.read_parquet(path, hive_partitioning=True)
+    """The record-level rows with the stations' channel features, largest and smallest."""
+    glob = lambda table: os.path.join(folder, table, "**", "*.parquet")
+    records = pl.read_parquet(glob("record_features"), hive_partitioning=True)
+    channels = pl.read_parquet(glob("features"), hive_partitioning=True)
+    numeric = [
+        c
+        for c, t in channels.schema.items()
+        if c not in CHANNEL_NOT_FEATURES and (t.is_numeric() or t == pl.Boolean)
+    ]
+    per_record = channels.group_by("record").agg(
+        [pl.col(c).cast(pl.Float64).max().alias(f"stations_max_{c}") for c in numeric]
+        + [pl.col(c).cast(pl.Float64).min().alias(f"stations_min_{c}") for c in numeric]
+    )
+    return records.join(per_record, on="record", how="left")
 
 
 def feature_columns(table):
@@ -116,15 +147,23 @@ def main():
     ap.add_argument("--json", help="write the results here")
     a = ap.parse_args()
 
-    tmp = None
-    if a.spanlab:
-        tmp = tempfile.mkdtemp(prefix="spanlab-classifier-")
+    if not a.spanlab:
+        if not (a.train and a.test):
+            ap.error("give --train and --test folders, or --spanlab to make them")
+        evaluate(a)
+        return
+    tmp = tempfile.mkdtemp(prefix="spanlab-classifier-")
+    try:
         a.train, a.test = os.path.join(tmp, "train"), os.path.join(tmp, "test")
         sweep(a.spanlab, a.spec, a.train, a.n_train, a.seed_train)
         sweep(a.spanlab, a.spec, a.test, a.n_test, a.seed_test)
-    if not (a.train and a.test):
-        ap.error("give --train and --test folders, or --spanlab to make them")
+        evaluate(a)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
 
+
+def evaluate(a):
+    """Train on `a.train`, evaluate on `a.test`, print (and write `a.json`)."""
     train, test = read(a.train), read(a.test)
     cols = feature_columns(train)
     missing = [c for c in cols if c not in test.columns]

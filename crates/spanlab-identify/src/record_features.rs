@@ -507,3 +507,71 @@ impl RecordFeatures {
         c
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::two_dof::{TwoDof, den_hartog, structure_accelerance};
+
+    /// The plateau band [0.7, 1.4] f0 at a resolution of f0/100.
+    fn band(f0: f64) -> Vec<f64> {
+        (0..=70).map(|k| f0 * (0.7 + 0.01 * k as f64)).collect()
+    }
+
+    fn single_mode(f: &[f64], fn_hz: f64, xi: f64) -> Vec<f64> {
+        f.iter()
+            .map(|&fk| {
+                let r = fk / fn_hz;
+                r.powi(4) / ((1.0 - r * r).powi(2) + (2.0 * xi * r).powi(2))
+            })
+            .collect()
+    }
+
+    fn peak(f: &[f64], s: &[f64]) -> f64 {
+        let k = (0..s.len())
+            .max_by(|a, b| s[*a].total_cmp(&s[*b]))
+            .expect("bins");
+        f[k]
+    }
+
+    #[test]
+    fn a_lone_mode_is_fitted_by_its_own_frequency_and_damping() {
+        let f = band(10.0);
+        for xi in [0.005, 0.02, 0.05] {
+            let s = single_mode(&f, 10.0, xi);
+            let m = single_mode_fit(&f, &s, peak(&f, &s)).expect("fit");
+            assert!((m.frequency_hz / 10.0 - 1.0).abs() < 0.006, "{m:?}");
+            // The damping grid's steps are 15 % apart.
+            assert!((m.damping_ratio / xi - 1.0).abs() < 0.1, "xi {xi}: {m:?}");
+            assert!(m.misfit_db < 0.3, "xi {xi}: {m:?}");
+        }
+    }
+
+    #[test]
+    fn a_den_hartog_pair_misfits_any_single_mode() {
+        let f = band(10.0);
+        for mu in [0.01, 0.05] {
+            let (q, xi_opt) = den_hartog(mu);
+            let sys = TwoDof {
+                f_structure_hz: 10.0,
+                structure_damping_ratio: 0.01,
+                f_tmd_hz: 10.0 * q,
+                tmd_damping_ratio: xi_opt,
+                mass_ratio: mu,
+            };
+            let s: Vec<f64> = f
+                .iter()
+                .map(|&fk| structure_accelerance(&sys, fk).powi(2))
+                .collect();
+            let pair = single_mode_fit(&f, &s, peak(&f, &s)).expect("fit");
+            // The same structure without its TMD: one mode, fitted closely.
+            let bare = single_mode(&f, 10.0, 0.01);
+            let lone = single_mode_fit(&f, &bare, peak(&f, &bare)).expect("fit");
+            assert!(pair.misfit_db > 1.0, "mu {mu}: {pair:?}");
+            assert!(
+                pair.misfit_db > 4.0 * lone.misfit_db,
+                "mu {mu}: {pair:?} vs {lone:?}"
+            );
+        }
+    }
+}

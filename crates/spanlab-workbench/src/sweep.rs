@@ -112,6 +112,9 @@ pub struct Case {
     pub labels: Labels,
     /// Its own sensor (field cases draw their noise density), else the sweep's.
     pub sensor: Option<SensorModel>,
+    /// Only the structure's stations are measured (a field record: nobody hands you the
+    /// TMD mass's own acceleration, and a row of it would give the label away).
+    pub stations_only: bool,
 }
 
 impl Case {
@@ -135,6 +138,7 @@ fn case(index: usize, scenario: Scenario) -> Case {
         labels: Labels::of(&scenario),
         scenario,
         sensor: None,
+        stations_only: false,
     }
 }
 
@@ -163,6 +167,7 @@ pub fn draw_cases(
                 labels: c.labels(),
                 scenario: c.scenario,
                 sensor: Some(c.sensor),
+                stations_only: true,
             })
         })
         .collect()
@@ -273,12 +278,15 @@ pub fn case_output(
     keep_record: bool,
 ) -> Result<CaseOutput> {
     let id = c.id();
-    let rec = measure(
+    let mut rec = measure(
         &id,
         &c.scenario,
         &c.labels,
         c.sensor.as_ref().unwrap_or(sensor),
     )?;
+    if c.stations_only {
+        rec.channels.retain(|ch| ch.on_structure());
+    }
     let ident = run_identify(cfg, None, None, Some(c.scenario.time.free_vibration_s))?;
     let mut run = measured_run(rec, id, ident, None);
     analyse(cfg, &mut run)?;

@@ -139,6 +139,26 @@ fn record_level_tables_have_the_readme_columns_a_schema_version_and_the_truth() 
     let (channels, meta) = read_parquet(&report.features).expect("read channel table");
     assert_eq!(schema(&meta).as_deref(), Some("spanlab.channel-features/2"));
     assert_eq!(column_names(&channels), readme_columns());
+    // A field record is its stations: no row of the TMD mass's own channel (which would
+    // give the label away), one row per station.
+    let names = channels
+        .column("channel")
+        .expect("col")
+        .str()
+        .expect("str")
+        .clone();
+    assert!(
+        (0..channels.height()).all(|k| names.get(k).is_some_and(|n| n.starts_with('S'))),
+        "a field sweep's channel rows are the stations'"
+    );
+    let per_record = df
+        .column("stations")
+        .expect("col")
+        .u64()
+        .expect("u64")
+        .clone();
+    let stations: u64 = (0..df.height()).filter_map(|k| per_record.get(k)).sum();
+    assert_eq!(channels.height() as u64, stations);
     // The truth: a TMD record has a family other than bare and its μ, tuning and damping
     // over the optimum; a bare one none of them.
     let present = df
