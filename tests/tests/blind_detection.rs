@@ -272,4 +272,13 @@ fn a_bad_spec_names_its_file_and_field() {
         .expect_err("a station count of 4")
         .to_string();
     assert!(e.contains("spec.toml") && e.contains("stations"), "{e}");
+    // A misspelt key is refused, not ignored.
+    std::fs::write(&bad, good.replace("tuning = ", "tunning = ")).expect("write");
+    let e = spanlab_workbench::detection_set::DetectionSetSpec::read(&bad)
+        .expect_err("a misspelt key")
+        .to_string();
+    assert!(
+        e.contains("spec.toml") && e.contains("unknown field `tunning`"),
+        "{e}"
+    );
 }

@@ -174,6 +174,9 @@ pub struct RecordResult {
     /// PSD evidence alone).
     #[serde(skip)]
     pub with_trace: bool,
+    /// The settings the channels' tests used.
+    #[serde(skip)]
+    pub settings: IdentifyConfig,
 }
 
 impl Split {
@@ -523,7 +526,7 @@ pub fn identify_record(
         .iter()
         .map(|(n, x)| identify_channel(n, x, fs_hz, cfg, analysis, trace))
         .collect::<Result<Vec<_>, _>>()?;
-    Ok(RecordResult::of(results, trace.is_some()))
+    Ok(RecordResult::of(results, cfg, trace.is_some()))
 }
 
 /// [`identify_record`] on channels already analysed (their PSDs and spectrograms reused).
@@ -536,18 +539,19 @@ pub fn identify_analysed(
         .iter()
         .map(|a| identify_spectra(&a.spectra(), cfg, trace))
         .collect::<Result<Vec<_>, _>>()?;
-    Ok(RecordResult::of(results, trace.is_some()))
+    Ok(RecordResult::of(results, cfg, trace.is_some()))
 }
 
 impl RecordResult {
     /// The record's decision from its channels': the highest score.
-    fn of(channels: Vec<ChannelResult>, with_trace: bool) -> Self {
+    fn of(channels: Vec<ChannelResult>, settings: &IdentifyConfig, with_trace: bool) -> Self {
         let score = channels.iter().map(|c| c.split.score).fold(0.0, f64::max);
         Self {
             tmd_present: score >= 0.5,
             score,
             channels,
             with_trace,
+            settings: settings.clone(),
         }
     }
 }

@@ -189,9 +189,11 @@ pub fn record_features(
 /// f0·√μ apart: 7 % at μ = 0.005).
 const FINE_RESOLUTION: f64 = 0.01;
 
-/// The channels' mean PSD around f0 at a resolution of [`FINE_RESOLUTION`]·f0 (Welch, Hann,
-/// half overlap; coarser when the record is shorter than four such segments), each channel
-/// scaled to its own peak in [0.7, 1.4] f0. Returns the band's frequencies and values.
+/// The channels' mean PSD around f0 at a resolution of [`FINE_RESOLUTION`]·f0 or finer (Welch,
+/// Hann, half overlap, segments of the next power of two of samples, so that a sweep plans a
+/// few FFT lengths; coarser when the record is shorter than four such segments), each
+/// channel scaled to its own peak in [0.7, 1.4] f0. Returns the band's frequencies and
+/// values.
 fn fine_mean_psd(structure: &[&ChannelAnalysis], f0_hz: f64) -> Option<(Vec<f64>, Vec<f64>)> {
     let first = structure.first()?;
     let fs = first.fs_hz;
@@ -199,8 +201,11 @@ fn fine_mean_psd(structure: &[&ChannelAnalysis], f0_hz: f64) -> Option<(Vec<f64>
         return None;
     }
     let n = first.samples.len();
-    let want = (fs / (FINE_RESOLUTION * f0_hz)).round() as usize;
-    let nperseg = want.min(n / 4).max(16);
+    let want = ((fs / (FINE_RESOLUTION * f0_hz)).ceil() as usize).next_power_of_two();
+    // The largest power of two that still gives four segments.
+    let quarter = (n / 4).max(1);
+    let fits = 1usize << (usize::BITS - 1 - quarter.leading_zeros());
+    let nperseg = want.min(fits).max(16);
     if n < nperseg {
         return None;
     }

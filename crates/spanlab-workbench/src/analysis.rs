@@ -71,19 +71,9 @@ pub fn identify(cfg: &WorkspaceConfig, run: &mut Run, use_trace: bool) -> Result
     }
     let id_cfg = identify_config(cfg, run)?;
     let trace = if use_trace { run.trace.as_ref() } else { None };
-    let mut result = match run.analysis.as_deref() {
-        // The spectra `analyse` computed, for the structure channels.
-        Some(an) => {
-            let structure: Vec<&ChannelAnalysis> = run
-                .record
-                .channels
-                .iter()
-                .zip(an)
-                .filter(|(c, _)| c.on_structure())
-                .map(|(_, a)| a)
-                .collect();
-            identify_analysed(&structure, &id_cfg, trace)
-        }
+    let mut result = match run.structure_analyses() {
+        // The spectra `analyse` computed.
+        Some(structure) => identify_analysed(&structure, &id_cfg, trace),
         None => {
             let channels: Vec<(&str, &[f64])> = run
                 .record

@@ -28,8 +28,10 @@ use crate::config::WorkspaceConfig;
 use crate::error::{Result, invalid};
 use crate::sweep::measure;
 
-/// The spec: how many records, and the field's ranges they are drawn over.
+/// The spec: how many records, and the field's ranges they are drawn over (every other key
+/// of the file; an unknown key is an error).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "toml::Table")]
 pub struct DetectionSetSpec {
     /// Set name.
     pub name: String,
@@ -42,6 +44,42 @@ pub struct DetectionSetSpec {
     /// The ranges (the spec's other keys).
     #[serde(flatten)]
     pub ranges: FieldRanges,
+}
+
+/// The spec's own keys.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SpecHead {
+    name: String,
+    description: String,
+    records: usize,
+    seed: u64,
+}
+
+impl TryFrom<toml::Table> for DetectionSetSpec {
+    type Error = String;
+
+    /// The head's keys, then the ranges from the rest (flattening would let a misspelt key
+    /// through).
+    fn try_from(mut t: toml::Table) -> std::result::Result<Self, String> {
+        let mut head = toml::Table::new();
+        for k in ["name", "description", "records", "seed"] {
+            if let Some(v) = t.remove(k) {
+                head.insert(k.to_string(), v);
+            }
+        }
+        let head: SpecHead = head
+            .try_into()
+            .map_err(|e: toml::de::Error| e.to_string())?;
+        let ranges: FieldRanges = t.try_into().map_err(|e: toml::de::Error| e.to_string())?;
+        Ok(Self {
+            name: head.name,
+            description: head.description,
+            records: head.records,
+            seed: head.seed,
+            ranges,
+        })
+    }
 }
 
 /// The field's ranges: structures, TMDs, excitations and sensors that a field draw (the

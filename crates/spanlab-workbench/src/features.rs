@@ -27,11 +27,7 @@ pub fn rows_of(
     let splits = run
         .identification
         .as_ref()
-        .filter(|r| {
-            !r.with_trace
-                && run.identify.f0_hz == id_cfg.f0_hz
-                && run.identify.tail_s == id_cfg.tail_s
-        })
+        .filter(|r| !r.with_trace && r.settings == *id_cfg)
         .map(|r| &r.channels[..])
         .unwrap_or_default();
     let mut rows = Vec::new();
@@ -77,19 +73,12 @@ pub fn write(rows: &[FeatureRow], out: &Path) -> Result<()> {
 /// The record-level row of an analysed and identified run (see [`crate::analysis`]).
 pub fn record_row(run: &Run) -> Result<RecordFeatures> {
     let rec = &run.record;
-    let (Some(analyses), Some(decision)) = (run.analysis.as_deref(), run.tmd.as_ref()) else {
+    let (Some(structure), Some(decision)) = (run.structure_analyses(), run.tmd.as_ref()) else {
         crate::bail!(
             "run `{}`: a record-level row needs the run analysed and identified first",
             run.id()
         );
     };
-    let structure: Vec<_> = rec
-        .channels
-        .iter()
-        .zip(analyses)
-        .filter(|(c, _)| c.on_structure())
-        .map(|(_, a)| a)
-        .collect();
     Ok(record_features(
         &rec.id,
         &rec.labels,

@@ -60,6 +60,21 @@ pub struct Run {
 }
 
 impl Run {
+    /// The analyses of the structure channels, in the record's order (None before
+    /// [`crate::analysis::analyse`]).
+    pub fn structure_analyses(&self) -> Option<Vec<&ChannelAnalysis>> {
+        let an = self.analysis.as_deref()?;
+        Some(
+            self.record
+                .channels
+                .iter()
+                .zip(an)
+                .filter(|(c, _)| c.on_structure())
+                .map(|(_, a)| a)
+                .collect(),
+        )
+    }
+
     /// The run's id (its record's).
     pub fn id(&self) -> &str {
         &self.record.id

@@ -155,6 +155,9 @@ pub fn draw_cases(
             .filter(|c| keep(c.index))
             .collect());
     };
+    if sc.grid.is_some() {
+        bail!("sweep spec: give [grid] (a lab grid) or [field] (field draws), not both");
+    }
     field
         .check()
         .map_err(|m| invalid(format!("sweep spec [field]: {m}")))?;

@@ -159,8 +159,13 @@ fn sensor_stage(cfg: &WorkspaceConfig, runs: &mut [Run], st: &spec::SensorStage)
                 .with_context(|| format!("sensor stage on run `{id}`"))?;
         }
         run.record.fs_hz = model.sample_rate_hz;
+        // Everything computed from the old samples goes.
         run.analysis = None;
         run.identification = None;
+        run.modes = None;
+        run.tmd = None;
+        run.decision_modes = None;
+        run.decided_by_modes = false;
     }
     Ok(())
 }
@@ -214,7 +219,7 @@ impl State<'_> {
                         .into_iter()
                         .map(|r| {
                             crate::features::record_row(r).with_context(|| {
-                                "the features stage's record_file: add an identify stage before it"
+                                "the features stage's record_file: add analyze and identify stages before it"
                                     .to_string()
                             })
                         })
