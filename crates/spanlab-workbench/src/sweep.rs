@@ -272,8 +272,9 @@ pub struct CaseOutput {
     pub record: Option<Record>,
 }
 
-/// Measures one case and analyses it blind: its channel rows (scored against the record's
-/// own fundamental) and its record-level row.
+/// Measures one case and analyses it blind, with the configuration's `[identify]` settings
+/// as `spanlab features` does: its channel rows (scored against the record's own
+/// fundamental) and its record-level row.
 pub fn case_output(
     c: &Case,
     cfg: &WorkspaceConfig,
@@ -290,7 +291,9 @@ pub fn case_output(
     if c.stations_only {
         rec.channels.retain(|ch| ch.on_structure());
     }
-    let ident = run_identify(cfg, None, None, Some(c.scenario.time.free_vibration_s))?;
+    // The configured tail, as `spanlab features` takes a record made elsewhere: training
+    // rows and the rows a classifier is later applied to come from the same settings.
+    let ident = run_identify(cfg, None, None, None)?;
     let mut run = measured_run(rec, id, ident, None);
     analyse(cfg, &mut run)?;
     identify(cfg, &mut run, false)?;

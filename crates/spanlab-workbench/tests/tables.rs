@@ -8,6 +8,9 @@ use spanlab_data::{ReadOptions, read_record};
 use spanlab_model::{ChannelKind, Scenario};
 use spanlab_signal::SensorModel;
 use spanlab_workbench::WorkspaceConfig;
+use spanlab_workbench::analyze::{feature_runs, run_identify};
+use spanlab_workbench::features;
+use spanlab_workbench::load::LoadRequest;
 use spanlab_workbench::log::{Log, Verbosity};
 use spanlab_workbench::sweep::{SweepConfig, SweepReport, SweepRequest, draw, measure, sweep};
 
@@ -100,6 +103,16 @@ fn column_names(df: &polars::prelude::DataFrame) -> Vec<String> {
 
 /// A small field sweep written by `spanlab sweep`'s library call, shard `shard` of `shards`.
 fn field_sweep(out: &std::path::Path, n: usize, seed: u64, shard: (usize, usize)) -> SweepReport {
+    field_sweep_with(out, n, seed, shard, false)
+}
+
+fn field_sweep_with(
+    out: &std::path::Path,
+    n: usize,
+    seed: u64,
+    shard: (usize, usize),
+    records: bool,
+) -> SweepReport {
     let spec = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../../pipelines/field-sweep.toml"
@@ -112,11 +125,63 @@ fn field_sweep(out: &std::path::Path, n: usize, seed: u64, shard: (usize, usize)
             n: Some(n),
             seed: Some(seed),
             shard,
+            records,
             ..SweepRequest::default()
         },
         Log(Verbosity::Quiet),
     )
     .expect("field sweep")
+}
+
+#[test]
+fn features_of_a_sweep_record_file_are_the_sweeps_rows() {
+    // What a classifier trained on a sweep meets later: `spanlab features --record-out` of a
+    // record file. The same record must give the same rows, bit for bit.
+    let out = tmp("field-records");
+    let report = field_sweep_with(&out, 5, 21, (0, 1), true);
+    let mut files: Vec<std::path::PathBuf> = std::fs::read_dir(out.join("records/shard=0"))
+        .expect("records")
+        .map(|e| e.expect("entry").path())
+        .collect();
+    files.sort();
+    assert_eq!(files.len(), 5);
+    let cfg = WorkspaceConfig::default();
+    let runs = feature_runs(
+        &cfg,
+        &LoadRequest {
+            files,
+            ..LoadRequest::default()
+        },
+        run_identify(&cfg, None, None, None).expect("blind"),
+        true,
+        Log(Verbosity::Quiet),
+    )
+    .expect("runs");
+    let refs: Vec<_> = runs.iter().collect();
+    let rows = features::rows(&cfg, &refs, None).expect("rows");
+    let records: Vec<_> = runs
+        .iter()
+        .map(|r| features::record_row(r).expect("record row"))
+        .collect();
+    let (again, again_records) = (tmp("again.parquet"), tmp("again-records.parquet"));
+    features::write(&rows, &again).expect("write");
+    features::write_records(&records, &again_records).expect("write");
+    let sort = |df: polars::prelude::DataFrame, by: &[&str]| {
+        df.sort(by.to_vec(), Default::default()).expect("sort")
+    };
+    let (a, _) = read_parquet(&report.features).expect("sweep rows");
+    let (b, _) = read_parquet(&again).expect("features rows");
+    assert!(
+        sort(a, &["record", "channel"]).equals_missing(&sort(b, &["record", "channel"])),
+        "channel rows differ"
+    );
+    let (a, _) = read_parquet(&report.record_features).expect("sweep records");
+    let (b, _) = read_parquet(&again_records).expect("features records");
+    assert_eq!(a.height(), 5);
+    assert!(
+        sort(a, &["record"]).equals_missing(&sort(b, &["record"])),
+        "record rows differ"
+    );
 }
 
 #[test]
