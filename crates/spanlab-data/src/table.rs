@@ -168,48 +168,26 @@ pub fn write_record_features(rows: &[RecordFeatures], path: &Path) -> Result<(),
         .unwrap_or_else(RecordFeatures::empty_cells);
     let mut cols = Vec::with_capacity(template.len());
     for (k, (name, kind)) in template.iter().enumerate() {
-        let at = |r: &Vec<(String, Cell)>| r[k].1.clone();
+        // Column k of every row, as the template's kind (a cell of another kind is null).
+        macro_rules! column {
+            ($kind:ident, $missing:expr) => {
+                Column::new(
+                    name.into(),
+                    cells
+                        .iter()
+                        .map(|r| match &r[k].1 {
+                            Cell::$kind(v) => v.clone(),
+                            _ => $missing,
+                        })
+                        .collect::<Vec<_>>(),
+                )
+            };
+        }
         let col = match kind {
-            Cell::Num(_) => Column::new(
-                name.into(),
-                cells
-                    .iter()
-                    .map(|r| match at(r) {
-                        Cell::Num(v) => v,
-                        _ => None,
-                    })
-                    .collect::<Vec<_>>(),
-            ),
-            Cell::Count(_) => Column::new(
-                name.into(),
-                cells
-                    .iter()
-                    .map(|r| match at(r) {
-                        Cell::Count(v) => v,
-                        _ => 0,
-                    })
-                    .collect::<Vec<_>>(),
-            ),
-            Cell::Flag(_) => Column::new(
-                name.into(),
-                cells
-                    .iter()
-                    .map(|r| match at(r) {
-                        Cell::Flag(v) => v,
-                        _ => None,
-                    })
-                    .collect::<Vec<_>>(),
-            ),
-            Cell::Text(_) => Column::new(
-                name.into(),
-                cells
-                    .iter()
-                    .map(|r| match at(r) {
-                        Cell::Text(v) => v,
-                        _ => None,
-                    })
-                    .collect::<Vec<_>>(),
-            ),
+            Cell::Num(_) => column!(Num, None),
+            Cell::Count(_) => column!(Count, 0),
+            Cell::Flag(_) => column!(Flag, None),
+            Cell::Text(_) => column!(Text, None),
         };
         cols.push(col);
     }

@@ -290,17 +290,16 @@ fn plateau(structure: &[&ChannelAnalysis], f0_hz: f64) -> Option<Plateau> {
 /// any single mode: its misfit is larger.
 fn single_mode_fit(f: &[f64], s: &[f64], peak_hz: f64) -> Option<SingleMode> {
     let mut best: Option<(f64, SingleMode)> = None;
+    // One buffer for the shape at every grid point.
+    let mut g = vec![0.0; f.len()];
     for i in 0..=60 {
         let fn_hz = peak_hz * (0.85 + 0.3 * i as f64 / 60.0);
         for j in 0..=40 {
             let xi = 0.001 * 300f64.powf(j as f64 / 40.0);
-            let g: Vec<f64> = f
-                .iter()
-                .map(|&fk| {
-                    let r = fk / fn_hz;
-                    r.powi(4) / ((1.0 - r * r).powi(2) + (2.0 * xi * r).powi(2))
-                })
-                .collect();
+            for (gk, &fk) in g.iter_mut().zip(f) {
+                let r = fk / fn_hz;
+                *gk = r.powi(4) / ((1.0 - r * r).powi(2) + (2.0 * xi * r).powi(2));
+            }
             // Minimise Σ ((A g + N − S)/S)²: normal equations in (A, N).
             let (mut gg, mut gn, mut nn, mut gs, mut ns) = (0.0, 0.0, 0.0, 0.0, 0.0);
             for (gk, sk) in g.iter().zip(s) {
