@@ -1,6 +1,8 @@
 //! Per-channel spectral analysis shared by the recordings, the figures and the pipelines:
 //! the PSD, the STFT spectrogram and its ridges of one acceleration channel.
 
+use std::sync::OnceLock;
+
 use serde::{Deserialize, Serialize};
 use spanlab_signal::{
     Average, Decay, Detrend, Length, PeakOptions, Ridge, RidgeOptions, SignalError, Spectrogram,
@@ -27,6 +29,11 @@ pub struct AnalysisConfig {
     pub ridge_prominence_db: f64,
     /// Ridges kept per channel (the longest).
     pub max_ridges: usize,
+    /// Most spectrogram frames per channel: a longer record's hop grows (in whole samples)
+    /// so that its frames span it in at most this many (at the default 2,048 and hop
+    /// 1/16 s, records up to 128 s keep the hop; a 600 s ambient record is seen every
+    /// 0.29 s, its 1 s windows still overlapping).
+    pub max_frames: usize,
 }
 
 impl Default for AnalysisConfig {
@@ -39,6 +46,7 @@ impl Default for AnalysisConfig {
             f_max_hz: 50.0,
             ridge_prominence_db: 10.0,
             max_ridges: 3,
+            max_frames: 2048,
         }
     }
 }
@@ -67,6 +75,12 @@ impl AnalysisConfig {
             return Err(format!(
                 "analysis.f_min_hz = {}: must lie in [0, f_max_hz = {}) Hz",
                 self.f_min_hz, self.f_max_hz
+            ));
+        }
+        if self.max_frames < 16 {
+            return Err(format!(
+                "analysis.max_frames = {}: must be at least 16 (the ridges need frames)",
+                self.max_frames
             ));
         }
         if !self.ridge_prominence_db.is_finite() || self.ridge_prominence_db < 0.0 {
@@ -109,7 +123,7 @@ impl AnalysisConfig {
     /// than one window).
     pub fn spectra(&self, x: &[f64], fs_hz: f64) -> Result<Spectra, SignalError> {
         let psd = self.psd(x, fs_hz)?;
-        let mut stft = Stft::new(&self.spectrogram(), fs_hz)?;
+        let mut stft = Stft::new(&self.spectrogram(fs_hz, x.len()), fs_hz)?;
         let spectrogram = if x.len() < stft.nperseg() {
             None
         } else {
@@ -122,11 +136,29 @@ impl AnalysisConfig {
         })
     }
 
-    /// The STFT settings: Hann windows of `window_s` overlapping by `overlap_s`.
-    pub fn spectrogram(&self) -> SpectrogramConfig {
+    /// The STFT settings for a record of `n` samples at `fs_hz`: Hann windows of `window_s`
+    /// overlapping by `overlap_s`, or by less when that would make more than `max_frames`
+    /// frames (the hop the smallest whole number of samples that does not, and never more
+    /// than the window: no sample is left out).
+    pub fn spectrogram(&self, fs_hz: f64, n: usize) -> SpectrogramConfig {
+        let nperseg = Length::Seconds(self.window_s).samples(fs_hz);
+        let hop = nperseg.saturating_sub(Length::Seconds(self.overlap_s).samples(fs_hz));
+        let frames = |hop: usize| {
+            if n < nperseg || hop == 0 {
+                1
+            } else {
+                (n - nperseg) / hop + 1
+            }
+        };
+        let overlap = if hop > 0 && frames(hop) > self.max_frames {
+            let wide = (n - nperseg).div_ceil(self.max_frames - 1).max(hop);
+            Length::Samples(nperseg.saturating_sub(wide))
+        } else {
+            Length::Seconds(self.overlap_s)
+        };
         SpectrogramConfig {
             segment: Length::Seconds(self.window_s),
-            overlap: Length::Seconds(self.overlap_s),
+            overlap,
             ..SpectrogramConfig::default()
         }
     }
@@ -185,6 +217,14 @@ impl Fundamental {
     }
 }
 
+/// The ridge tracking of one channel: its settings, and the tracks once asked for.
+#[derive(Debug, Clone)]
+struct RidgeTracks {
+    options: RidgeOptions,
+    keep: usize,
+    tracks: OnceLock<Vec<Ridge>>,
+}
+
 /// One analysed channel.
 #[derive(Debug, Clone)]
 pub struct ChannelAnalysis {
@@ -198,8 +238,9 @@ pub struct ChannelAnalysis {
     pub psd: Spectrum,
     /// STFT spectrogram in (m/s²)²/Hz.
     pub spectrogram: Spectrogram,
-    /// The longest ridges (peak tracks) of the spectrogram within the band, longest first.
-    pub ridges: Vec<Ridge>,
+    /// The ridge tracking of [`ChannelAnalysis::ridges`], run on first use (the feature
+    /// rows and the detectors do not need it; the views and the reports do).
+    ridges: RidgeTracks,
     /// The fundamental and its free-decay damping.
     pub fundamental: Fundamental,
     /// The spectrogram's window length in seconds.
@@ -215,12 +256,14 @@ impl ChannelAnalysis {
         cfg: &AnalysisConfig,
     ) -> Result<Self, SignalError> {
         let psd = cfg.psd(samples, fs_hz)?;
-        let mut stft = Stft::new(&cfg.spectrogram(), fs_hz)?;
+        let mut stft = Stft::new(&cfg.spectrogram(fs_hz, samples.len()), fs_hz)?;
         let window_s = stft.nperseg() as f64 / fs_hz;
         let spectrogram = stft.spectrogram(samples)?;
-        let mut ridges = track_ridges(&spectrogram, &cfg.ridge_options(fs_hz));
-        ridges.sort_by_key(|r| std::cmp::Reverse(r.times_s.len()));
-        ridges.truncate(cfg.max_ridges);
+        let ridges = RidgeTracks {
+            options: cfg.ridge_options(fs_hz),
+            keep: cfg.max_ridges,
+            tracks: OnceLock::new(),
+        };
         let fundamental = Fundamental::of(samples, fs_hz, &psd)?;
         Ok(Self {
             name: name.to_string(),
@@ -231,6 +274,18 @@ impl ChannelAnalysis {
             ridges,
             fundamental,
             window_s,
+        })
+    }
+
+    /// The longest ridges (peak tracks) of the spectrogram within the band
+    /// ([`AnalysisConfig::ridge_options`]), at most [`AnalysisConfig::max_ridges`],
+    /// longest first. Tracked on the first call, then kept.
+    pub fn ridges(&self) -> &[Ridge] {
+        self.ridges.tracks.get_or_init(|| {
+            let mut ridges = track_ridges(&self.spectrogram, &self.ridges.options);
+            ridges.sort_by_key(|r| std::cmp::Reverse(r.times_s.len()));
+            ridges.truncate(self.ridges.keep);
+            ridges
         })
     }
 
@@ -270,10 +325,37 @@ mod tests {
             .enumerate()
             .fold((0, 0.0), |m, (k, v)| if *v > m.1 { (k, *v) } else { m });
         assert!((a.psd.freqs_hz[k] - 12.25).abs() <= 0.25 + 1e-9);
-        assert_eq!(a.ridges.len(), 1, "{:?}", a.ridges.len());
-        let f = a.ridges[0].mean_freq_hz();
+        assert_eq!(a.ridges().len(), 1, "{:?}", a.ridges().len());
+        let f = a.ridges()[0].mean_freq_hz();
         assert!((f - 12.25).abs() < 0.05, "{f}");
         assert!((a.duration_s() - 30.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn long_records_keep_at_most_max_frames_with_the_smallest_hop_that_does() {
+        let cfg = AnalysisConfig::default();
+        let fs = 128.0;
+        let frames = |n: usize| {
+            Stft::new(&cfg.spectrogram(fs, n), fs)
+                .expect("settings")
+                .frame_count(n)
+        };
+        let hop = |n: usize| {
+            let s = Stft::new(&cfg.spectrogram(fs, n), fs).expect("settings");
+            s.nperseg() - s.noverlap()
+        };
+        // Up to 2,047 hops of 8 samples past the first window: the configured hop.
+        let edge = 128 + 2047 * 8;
+        assert_eq!((hop(edge), frames(edge)), (8, 2048));
+        assert_eq!(hop(30 * 128), 8);
+        // One hop more (2,049 frames at 8): 16,384 samples over 2,047 hops is 8.004, so a
+        // hop of 9 and 1,821 frames; 600 s: 76,672 samples after the first window over
+        // 2,047 hops is 37.46 samples, so 38, and 2,018 frames.
+        assert_eq!((hop(edge + 7), frames(edge + 7)), (8, 2048));
+        assert_eq!((hop(edge + 8), frames(edge + 8)), (9, 1821));
+        assert_eq!((hop(600 * 128), frames(600 * 128)), (38, 2018));
+        // Beyond max_frames windows of 1 s, they abut.
+        assert_eq!(hop(3000 * 128), 128);
     }
 
     #[test]

@@ -117,7 +117,7 @@ pub fn log_channel_spectra(
     }
     log_psd_bars(rec, &base, &a.psd, band_hz, color)?;
     let fbase = format!("{prefix}/frequencies/{}", a.name);
-    for (i, r) in a.ridges.iter().enumerate() {
+    for (i, r) in a.ridges().iter().enumerate() {
         log_track(
             rec,
             &format!("{fbase}/ridge_{}", i + 1),
@@ -267,10 +267,10 @@ fn log_spectrogram_overlays(
             .map(|(t, f)| [map.x(*t), map.y(*f)])
             .collect()
     };
-    if !a.ridges.is_empty() {
+    if !a.ridges().is_empty() {
         rec.log_static(
             format!("{base}/spectrogram/ridges"),
-            &LineStrips2D::new(a.ridges.iter().map(|r| to_px(&r.times_s, &r.freqs_hz)))
+            &LineStrips2D::new(a.ridges().iter().map(|r| to_px(&r.times_s, &r.freqs_hz)))
                 .with_colors([palette::RIDGE])
                 .with_radii([0.6f32])
                 .with_draw_order(2.0),

@@ -73,11 +73,19 @@ pub fn free_decay_damping(
     let mean = x.iter().sum::<f64>() / n as f64;
     // Zero-padded to twice the length: the band-pass is a linear, not a circular, filter.
     let nfft = (2 * n).next_power_of_two();
-    let fwd = crate::plans::complex_forward(nfft);
+    // The real signal's spectrum (bins 0..=nfft/2; the negative frequencies are masked
+    // out below in any case).
+    let fwd = crate::plans::real_forward(nfft);
     let inv = crate::plans::complex_inverse(nfft);
-    let mut buf: Vec<Complex64> = x.iter().map(|v| Complex64::new(v - mean, 0.0)).collect();
-    buf.resize(nfft, Complex64::new(0.0, 0.0));
-    fwd.process(&mut buf);
+    let mut real = fwd.make_input_vec();
+    for (r, v) in real.iter_mut().zip(x) {
+        *r = v - mean;
+    }
+    let mut half = fwd.make_output_vec();
+    // Buffers come from the plan: lengths match, so this cannot fail.
+    let _ = fwd.process(&mut real, &mut half);
+    let mut buf = vec![Complex64::new(0.0, 0.0); nfft];
+    buf[..half.len()].copy_from_slice(&half);
     let half_width = rel_band * freq_hz;
     for (k, b) in buf.iter_mut().enumerate() {
         let f = k as f64 * fs_hz / nfft as f64;
@@ -99,9 +107,11 @@ pub fn free_decay_damping(
     if peak <= 0.0 {
         return Ok(None);
     }
+    // The 10th percentile of the envelope after the peak (the element a sort would put
+    // there, found in linear time).
     let mut after: Vec<f64> = env[k_peak..].to_vec();
-    after.sort_by(f64::total_cmp);
-    let floor = 10.0 * after[after.len() / 10];
+    let tenth = after.len() / 10;
+    let floor = 10.0 * *after.select_nth_unstable_by(tenth, f64::total_cmp).1;
     let Some(drop) = env[k_peak..].iter().position(|v| *v <= 0.8 * peak) else {
         return Ok(None);
     };

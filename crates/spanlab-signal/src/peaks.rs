@@ -53,7 +53,7 @@ fn db(v: f64) -> f64 {
 /// peaks found, so a spectrogram's many frames cost a pass each.
 pub fn find_peaks(freqs_hz: &[f64], values: &[f64], opts: &PeakOptions) -> Vec<Peak> {
     let n = values.len().min(freqs_hz.len());
-    if n < 3 {
+    if n < 3 || opts.max_peaks == 0 {
         return Vec::new();
     }
     // Ordered as their dB values are: ≤ 0 sits with 1e-30 (−300 dB).
@@ -65,9 +65,12 @@ pub fn find_peaks(freqs_hz: &[f64], values: &[f64], opts: &PeakOptions) -> Vec<P
     let last = freqs_hz[..n]
         .partition_point(|f| *f <= opts.f_max_hz)
         .min(n - 1);
-    // The prominence as a ratio of values, a little below the limit (the dB test decides).
-    let min_ratio = 10f64.powf(opts.min_prominence_db / 10.0) * (1.0 - 1e-9);
-    let mut peaks = Vec::new();
+    // The prominence as a ratio of values, a little either side of the limit: clearly
+    // below fails, clearly above passes, and only the few between take the dB test.
+    let ratio = 10f64.powf(opts.min_prominence_db / 10.0);
+    let (fail_below, pass_from) = (ratio * (1.0 - 1e-9), ratio * (1.0 + 1e-9));
+    // The local maxima prominent enough: (bin, its base).
+    let mut found: Vec<(usize, usize)> = Vec::new();
     for i in first..last {
         let c = key(v[i]);
         if !(c > key(v[i - 1]) && c >= key(v[i + 1])) {
@@ -103,29 +106,48 @@ pub fn find_peaks(freqs_hz: &[f64], values: &[f64], opts: &PeakOptions) -> Vec<P
         } else {
             right
         };
-        // Clearly below the prominence asked for: no logarithm needed.
-        if c < key(v[base]) * min_ratio {
+        let kb = key(v[base]);
+        if c < kb * fail_below
+            || (c < kb * pass_from && db(v[i]) - db(v[base]) < opts.min_prominence_db)
+        {
             continue;
         }
-        let prominence = db(v[i]) - db(v[base]);
-        if prominence < opts.min_prominence_db {
-            continue;
-        }
-        let (a, b, c) = (db(v[i - 1]), db(v[i]), db(v[i + 1]));
-        let den = a - 2.0 * b + c;
-        let delta = if den < 0.0 {
-            (0.5 * (a - c) / den).clamp(-0.5, 0.5)
-        } else {
-            0.0
-        };
-        let peak_db = b - 0.25 * (a - c) * delta;
-        peaks.push(Peak {
-            freq_hz: freqs_hz[i] + delta * df,
-            value: 10f64.powf(peak_db / 10.0),
-            prominence_db: prominence,
-            bin: i,
-        });
+        found.push((i, base));
     }
+    // Only the strongest `max_peaks` are kept: a peak's interpolated value lies between its
+    // bin's value and that value times (value / lower neighbour)^(1/8) (the parabola adds
+    // at most an eighth of the bin's height over its lower neighbour, in dB), so a peak
+    // whose upper bound is below the max_peaks-th largest lower bound cannot be among them.
+    let lower = |i: usize| key(v[i]) * (1.0 - 1e-12);
+    let upper = |i: usize| {
+        let r = key(v[i]) / key(v[i - 1]).min(key(v[i + 1]));
+        key(v[i]) * r.sqrt().sqrt().sqrt() * (1.0 + 1e-12)
+    };
+    if found.len() > opts.max_peaks {
+        let mut lows: Vec<f64> = found.iter().map(|&(i, _)| lower(i)).collect();
+        let k = opts.max_peaks - 1;
+        let threshold = *lows.select_nth_unstable_by(k, |a, b| b.total_cmp(a)).1;
+        found.retain(|&(i, _)| upper(i) >= threshold);
+    }
+    let mut peaks: Vec<Peak> = found
+        .into_iter()
+        .map(|(i, base)| {
+            let (a, b, c) = (db(v[i - 1]), db(v[i]), db(v[i + 1]));
+            let den = a - 2.0 * b + c;
+            let delta = if den < 0.0 {
+                (0.5 * (a - c) / den).clamp(-0.5, 0.5)
+            } else {
+                0.0
+            };
+            let peak_db = b - 0.25 * (a - c) * delta;
+            Peak {
+                freq_hz: freqs_hz[i] + delta * df,
+                value: 10f64.powf(peak_db / 10.0),
+                prominence_db: db(v[i]) - db(v[base]),
+                bin: i,
+            }
+        })
+        .collect();
     peaks.sort_by(|p, q| q.value.total_cmp(&p.value));
     peaks.truncate(opts.max_peaks);
     peaks

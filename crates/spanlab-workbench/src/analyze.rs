@@ -196,7 +196,7 @@ impl AnalyzeReport {
                             "upper_ridge_fraction": c.upper_ridge_fraction,
                             "fundamental_hz": a.fundamental.frequency_hz,
                             "free_decay": a.fundamental.free_decay,
-                            "ridges": a.ridges.iter().map(ridge_json).collect::<Vec<_>>(),
+                            "ridges": a.ridges().iter().map(ridge_json).collect::<Vec<_>>(),
                         }))
                     }).collect::<Vec<_>>(),
                 })

@@ -118,6 +118,9 @@ pub(crate) fn run(
     write(0, &x, 0.0, traj, &mut u0);
     let mut cuts = Vec::new();
     let active = f.is_active();
+    // Whether `u1` holds the input at the coming step's start (the last step's end, the
+    // same time to the bit: both are the step's index times h).
+    let mut have_start = false;
     for k in 0..steps {
         for s in 0..sub {
             let a = (k * sub + s) as f64 * h;
@@ -128,10 +131,16 @@ pub(crate) fn run(
             }
             f.input.cuts_in(a, bnd, &mut cuts);
             if cuts.is_empty() {
-                f.input.at(a, &mut u0);
+                if have_start {
+                    std::mem::swap(&mut u0, &mut u1);
+                } else {
+                    f.input.at(a, &mut u0);
+                }
                 f.input.at(bnd, &mut u1);
                 regular.apply(&mut x, &mut next, &u0, &u1);
+                have_start = true;
             } else {
+                have_start = false;
                 let mut t0 = a;
                 for &t1 in cuts.iter().chain(std::iter::once(&bnd)) {
                     let tau = t1 - t0;

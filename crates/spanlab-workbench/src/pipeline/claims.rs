@@ -209,7 +209,7 @@ fn modal(runs: &[Run]) -> Result<Value> {
                 "fundamental_hz": f1,
                 "damping_ratio": decay.as_ref().map(|d| d.damping_ratio),
                 "fit_r2": decay.as_ref().map(|d| d.r_squared),
-                "ridges": c.ridges.iter().map(|rg| {
+                "ridges": c.ridges().iter().map(|rg| {
                     let (lo, hi) = rg.freq_range_hz();
                     json!({"start_s": rg.start_s(), "end_s": rg.end_s(), "f_min_hz": lo, "f_max_hz": hi})
                 }).collect::<Vec<_>>(),

@@ -116,7 +116,7 @@ fn heat(runs: &[Run], spec: &FigureSpec, f_max_hz: f64) -> Result<Vec<HeatPanel>
         let c = r.channel(channel_of(p, r)?)?;
         let s = &c.spectrogram;
         let mut overlays: Vec<Series> = c
-            .ridges
+            .ridges()
             .iter()
             .enumerate()
             .map(|(i, rg)| Series {
