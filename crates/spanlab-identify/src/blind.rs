@@ -566,6 +566,18 @@ impl TmdDecision {
             evidence,
         }
     }
+
+    /// The fitted structure + TMD pair (the point estimates; ξ_s the structural damping the
+    /// inversion used, 0 when none was), or None when no TMD was estimated.
+    pub fn system(&self) -> Option<TwoDof> {
+        Some(TwoDof {
+            f_structure_hz: self.f_structure_hz?.value,
+            structure_damping_ratio: self.structure_damping_ratio.unwrap_or(0.0),
+            f_tmd_hz: self.f_tmd_hz?.value,
+            tmd_damping_ratio: self.tmd_damping_ratio?.value,
+            mass_ratio: self.modal_mass_ratio?.value,
+        })
+    }
 }
 
 /// The per-channel PSD split test of a record scored against a prior's f_s

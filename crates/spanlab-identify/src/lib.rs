@@ -45,4 +45,4 @@ pub use features::{
 };
 pub use record_features::{Cell, EVIDENCE_TESTS, RECORD_SCHEMA, RecordFeatures, record_features};
 pub use trace::{Trace, trace_contrast_db};
-pub use two_dof::{PairPoles, TwoDof, den_hartog, invert_pair};
+pub use two_dof::{PairPoles, TwoDof, den_hartog, fitted_spectrum, invert_pair};

@@ -214,3 +214,34 @@ pub fn structure_accelerance(sys: &TwoDof, f_hz: f64) -> f64 {
     let den = (s * s + s * (2.0 * xs * ws) + ws * ws) * tmd + coupling * s * s * mu;
     (s * s * tmd / den).norm()
 }
+
+/// The acceleration PSD the pair `sys` predicts at the structure under a white force,
+/// c·|A(f)|² on `freqs_hz` ([`structure_accelerance`]), its level c the geometric mean of
+/// `psd / |A|²` over the lines in `bands_hz` (around the pair's peaks, where the structure's
+/// response stands above the noise and the other forces), so that the curve sits on the
+/// measured PSD `psd` (same lines as `freqs_hz`). None when no positive line lies in them.
+pub fn fitted_spectrum(
+    sys: &TwoDof,
+    freqs_hz: &[f64],
+    psd: &[f64],
+    bands_hz: &[(f64, f64)],
+) -> Option<Vec<f64>> {
+    let shape: Vec<f64> = freqs_hz
+        .iter()
+        .map(|&f| structure_accelerance(sys, f).powi(2))
+        .collect();
+    let logs: Vec<f64> = freqs_hz
+        .iter()
+        .zip(psd)
+        .zip(&shape)
+        .filter(|((f, p), a)| {
+            bands_hz.iter().any(|b| (b.0..=b.1).contains(*f)) && **p > 0.0 && **a > 0.0
+        })
+        .map(|((_, p), a)| (p / a).ln())
+        .collect();
+    if logs.is_empty() {
+        return None;
+    }
+    let level = (logs.iter().sum::<f64>() / logs.len() as f64).exp();
+    Some(shape.into_iter().map(|a| level * a).collect())
+}

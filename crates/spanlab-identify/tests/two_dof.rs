@@ -201,3 +201,31 @@ fn the_structures_accelerance_has_its_anti_resonance_at_f_t() {
         );
     }
 }
+
+#[test]
+fn the_fitted_spectrum_is_the_models_frf_at_the_measured_level() {
+    // spanlab-model's closed-form FRF of the same structure + TMD (its own matrices, an LU
+    // solve per line) stands for a PSD measured under white force at an arbitrary level:
+    // the fitted spectrum puts the pair's shape on it, everywhere, not only in the bands.
+    use spanlab_identify::two_dof::fitted_spectrum;
+    for sys in [optimal(0.05, 9.8, 0.01), optimal(0.01, 4.0, 0.003)] {
+        let system = spanlab_model::System::new(&scenario(&sys)).expect("system");
+        let freqs: Vec<f64> = (1..400)
+            .map(|k| sys.f_structure_hz * 0.005 * k as f64)
+            .collect();
+        let psd: Vec<f64> = freqs
+            .iter()
+            .map(|&f| {
+                let h = spanlab_model::frf::accelerance(&system, f, &[1.0], &[1.0]).expect("frf");
+                3.7e-4 * h.norm_sqr()
+            })
+            .collect();
+        let f_s = sys.f_structure_hz;
+        let bands = [(0.85 * f_s, 0.9 * f_s), (1.1 * f_s, 1.2 * f_s)];
+        let fit = fitted_spectrum(&sys, &freqs, &psd, &bands).expect("lines in the bands");
+        for ((f, p), q) in freqs.iter().zip(&psd).zip(&fit) {
+            assert!((q / p - 1.0).abs() < 1e-9, "{f} Hz: {q} vs {p}");
+        }
+        assert!(fitted_spectrum(&sys, &freqs, &psd, &[(1e3, 2e3)]).is_none());
+    }
+}

@@ -29,6 +29,8 @@ pub struct RunLayout {
     pub tmd: bool,
     /// Whether an identification was logged.
     pub identification: bool,
+    /// Whether the blind decision's pair was drawn on the spectrum.
+    pub pair_spectrum: bool,
     /// The 3D scene's deflection exaggeration, for the view's title.
     pub exaggeration: Option<f64>,
     /// (last animated time, record length) in s when the animation stops before the record
@@ -103,12 +105,20 @@ pub fn run_container(r: &RunLayout) -> ContainerLike {
             .into(),
     ];
     if !r.channels.is_empty() {
+        // The blind decision's pair on the stations' spectrum first, when there is one.
+        let pair = r.pair_spectrum.then(|| {
+            Spatial2DView::new(
+                "Pair on the spectrum: stations' PSD [dB re peak] vs Hz, fitted structure + TMD (orange)",
+            )
+            .with_origin(path(p, "identification/spectrum"))
+            .into()
+        });
         bottom.push(
-            Tabs::new(r.channels.iter().map(|c| {
+            Tabs::new(pair.into_iter().chain(r.channels.iter().map(|c| {
                 BarChartView::new(format!("PSD {c} [dB re peak − 80 dB] vs Hz"))
                     .with_origin(path(p, &format!("spectra/{c}/psd")))
                     .into()
-            }))
+            })))
             .into(),
         );
     }

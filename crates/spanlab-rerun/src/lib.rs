@@ -15,6 +15,7 @@
 //! | `{run}/spectra/{channel}/psd` | Welch PSD, dB re peak − 80 dB, against Hz | `BarChart` |
 //! | `{run}/frequencies/{channel}/ridge_{k}`, `{run}/frequencies/model/track_{k}` | Hz over time | `Scalars` |
 //! | `{run}/identification/summary`, `.../score`, `.../{channel}/f_low_hz` … | decision and estimates | `TextDocument`, `Scalars` |
+//! | `{run}/identification/spectrum/{frame, ticks, psd/{channel}, two_dof, pair, labels}` | the blind decision's pair on the stations' PSDs (dB re peak against Hz), the fitted structure + TMD's spectrum over them, f₋, f₊ and f_t marked | `LineStrips2D`, `Points2D` (static) |
 //! | `{run}/tmd_energy/{name}/{flow, stored, dissipated}`, `{run}/tmd_force/{name}` | J and N | `Scalars` |
 //! | `{rec}/modes/diagram/{frame, ticks, singular_value_k, modes}` | stabilisation diagram's frame, labelled ticks, first singular value(s) in dB, chosen modes | `LineStrips2D`, `Points2D` (static) |
 //! | `{rec}/modes/diagram/poles/{stable, stable_frequency, unstable}` | poles at (frequency, model order), hover label with ξ | `Points2D` (static) |
@@ -33,7 +34,9 @@ pub mod identification;
 pub mod inspect;
 pub mod layout;
 pub mod modes;
+pub mod pair_spectrum;
 pub mod palette;
+mod plot2d;
 pub mod run;
 pub mod scene;
 pub mod series;

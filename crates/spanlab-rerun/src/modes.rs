@@ -3,15 +3,13 @@
 //! matrix behind them, the chosen modes as vertical lines), the mode shapes drawn on the
 //! structure's stations, and a table of the modes with the MAC between them.
 //!
-//! The diagram is a 2D view of its own, static and framed with labelled ticks, as users
-//! know it from pyOMA2 and KOMA. (A time-series view would put frequency on a timeline,
-//! and the 0.36 Rust blueprint cannot set such a view's x range, so the viewer would open
-//! it zoomed around the time cursor.)
+//! The diagram is a 2D view of its own, static and framed with labelled ticks
+//! ([`crate::plot2d`]), as users know it from pyOMA2 and KOMA.
 
 use rerun::{Color, LineStrips2D, Points2D, RecordingStream, TextDocument};
 use spanlab_modal::{ModalResult, PoleStatus, mac_matrix};
 
-use crate::spectra::tick_step;
+use crate::plot2d::{Axes, FRAME_H, FRAME_W, log_axes};
 use crate::{RerunError, palette};
 
 /// What to draw of one record's modal analysis.
@@ -34,9 +32,6 @@ pub struct ModesLayout {
     pub diagram: bool,
 }
 
-/// Width and height of the diagram's frame, in scene units.
-const FRAME_W: f64 = 160.0;
-const FRAME_H: f64 = 100.0;
 /// Dynamic range of the singular-value curve below its peak, dB.
 const SPECTRUM_RANGE_DB: f64 = 80.0;
 
@@ -128,44 +123,23 @@ pub fn log_modes(
 /// The frame and its labelled ticks: frequency along x; model order (SSI) or the first
 /// singular value in dB (FDD) along y.
 fn log_frame(rec: &RecordingStream, d: &str, f: &Frame, diagram: bool) -> Result<(), RerunError> {
-    let (w, h) = (FRAME_W as f32, FRAME_H as f32);
-    rec.log_static(
-        format!("{d}/frame"),
-        &LineStrips2D::new([[[0.0, 0.0], [w, 0.0], [w, h], [0.0, h], [0.0, 0.0]]])
-            .with_colors([palette::GRID])
-            .with_radii([0.15f32]),
-    )?;
-    let mut pos = Vec::new();
-    let mut lab = Vec::new();
-    let (lo, hi) = f.band_hz;
-    let step = tick_step(hi - lo);
-    let mut x = (lo / step).ceil() * step;
-    while x <= hi + 1e-9 {
-        pos.push([f.x(x), h + 4.0]);
-        lab.push(format!("{x} Hz"));
-        x += step;
-    }
-    let (y0, y1) = f.y_range;
-    let step = tick_step(y1 - y0);
-    let mut y = (y0 / step).ceil() * step;
-    while y <= y1 + 1e-9 {
-        pos.push([-7.0, f.y(y)]);
-        lab.push(if diagram {
-            format!("order {y}")
-        } else {
-            format!("{y} dB")
-        });
-        y += step;
-    }
-    rec.log_static(
-        format!("{d}/ticks"),
-        &Points2D::new(pos)
-            .with_labels(lab)
-            .with_radii([0.4f32])
-            .with_colors([palette::TEXT])
-            .with_show_labels(true),
-    )?;
-    Ok(())
+    let axes = Axes {
+        x_range: f.band_hz,
+        y_range: f.y_range,
+    };
+    log_axes(
+        rec,
+        d,
+        &axes,
+        |x| format!("{x} Hz"),
+        |y| {
+            if diagram {
+                format!("order {y}")
+            } else {
+                format!("{y} dB")
+            }
+        },
+    )
 }
 
 /// The first singular values (at most three) as lines in dB, mapped onto the frame's

@@ -8,7 +8,7 @@ use spanlab_model::{Response, Scenario};
 use crate::{
     FrequencyTrack, RerunError, RunLayout, SceneOptions, SceneSummary, SensorChannel,
     log_channel_spectra, log_identification, log_model_tracks, log_scene, log_sensors,
-    log_tmd_energy,
+    log_tmd_energy, pair_spectrum::log_pair_spectrum,
 };
 
 /// What to log for one run.
@@ -23,6 +23,9 @@ pub struct RunData<'a> {
     pub channels: &'a [ChannelAnalysis],
     /// Legend per channel (same order), e.g. `L1 (x = 2.70 m)`.
     pub legends: Vec<String>,
+    /// Those of `channels` measured on a TMD mass, not on the structure (a simulation's TMDs
+    /// are counted whether listed or not).
+    pub tmd_channels: Vec<String>,
     /// Shown frequency band in Hz.
     pub band_hz: (f64, f64),
     /// The model's frequency tracks to draw (may be empty).
@@ -75,6 +78,22 @@ pub fn log_run(
     if let Some((f0, r)) = d.identification {
         log_identification(rec, p, &d.title, f0, r, d.tmd)?;
     }
+    let mut tmd_channels = d.tmd_channels.clone();
+    if let Some((_, r)) = d.simulation {
+        tmd_channels.extend(r.tmds.iter().map(|t| t.name.clone()));
+    }
+    tmd_channels.retain(|c| d.channels.iter().any(|a| &a.name == c));
+    tmd_channels.sort();
+    tmd_channels.dedup();
+    let stations: Vec<&ChannelAnalysis> = d
+        .channels
+        .iter()
+        .filter(|c| !tmd_channels.contains(&c.name))
+        .collect();
+    let pair_spectrum = match d.tmd {
+        Some((decision, _)) => log_pair_spectrum(rec, p, &stations, decision)?,
+        None => false,
+    };
     let modes = match &d.modes {
         Some(v) => Some(crate::log_modes(rec, p, &format!("{}: modes", d.title), v)?),
         None => None,
@@ -85,12 +104,10 @@ pub fn log_run(
             title: d.title.clone(),
             structure: scene.is_some(),
             channels: d.channels.iter().map(|c| c.name.clone()).collect(),
-            tmd_channels: d
-                .simulation
-                .map(|(_, r)| r.tmds.iter().map(|t| t.name.clone()).collect())
-                .unwrap_or_default(),
+            tmd_channels,
             tmd,
             identification: d.identification.is_some(),
+            pair_spectrum,
             exaggeration: scene.as_ref().map(|s| s.exaggeration),
             animated_part_s: scene.as_ref().zip(d.simulation).and_then(|(s, (_, r))| {
                 let end = r.time_s.last().copied().unwrap_or(0.0);

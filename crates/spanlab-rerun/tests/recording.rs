@@ -74,6 +74,7 @@ fn write(p: &Paper, sinks: &Sinks) -> spanlab_rerun::Finished {
         simulation: Some((&p.scenario, &p.response)),
         channels: &p.channels,
         legends: p.channels.iter().map(|c| c.name.clone()).collect(),
+        tmd_channels: Vec::new(),
         band_hz: (1.0, 50.0),
         model: model_tracks(&p.trace, true),
         identification: Some((9.79, &p.result)),
@@ -186,6 +187,80 @@ fn the_paper_run_decodes_to_the_logged_entities_rows_and_values() {
         read_scalars(&path, "/tmd_force/tmd1").expect("s"),
         p.response.tmds[0].contact_force_n
     );
+}
+
+#[test]
+fn a_decided_pair_is_drawn_on_the_stations_spectra_only() {
+    // The paper's as-built TMD as a decision would give it (DESIGN.md §3: f_s 9.8 Hz,
+    // f_t 10.54 Hz, μ_m 0.47, ξ_t 0.75 %), its pair from the two-DOF poles.
+    use spanlab_identify::blind::Estimate;
+    use spanlab_identify::{TmdDecision, TwoDof};
+    let p = paper();
+    let sys = TwoDof {
+        f_structure_hz: 9.8,
+        structure_damping_ratio: 0.005,
+        f_tmd_hz: 10.54,
+        tmd_damping_ratio: 0.0075,
+        mass_ratio: 0.47,
+    };
+    let poles = sys.poles().expect("a pair");
+    let at = |v: f64| {
+        Some(Estimate {
+            value: v,
+            lo: v,
+            hi: v,
+        })
+    };
+    let mut d = TmdDecision::undecided(String::new(), Vec::new());
+    d.present = true;
+    d.pair_hz = Some((poles.f_low_hz, poles.f_high_hz));
+    d.f_structure_hz = at(sys.f_structure_hz);
+    d.f_tmd_hz = at(sys.f_tmd_hz);
+    d.modal_mass_ratio = at(sys.mass_ratio);
+    d.tmd_damping_ratio = at(sys.tmd_damping_ratio);
+    d.structure_damping_ratio = Some(sys.structure_damping_ratio);
+    let path = rrd_dir().join("paper-pair.rrd");
+    for (decision, drawn) in [(Some(&d), true), (None, false)] {
+        let rec = Recorder::open(
+            "spanlab-test",
+            "pair",
+            &Sinks {
+                rrd: Some(path.clone()),
+                ..Sinks::default()
+            },
+        )
+        .expect("open");
+        let run = RunData {
+            tmd: decision.map(|d| (d, true)),
+            prefix: String::new(),
+            title: "paper".into(),
+            simulation: Some((&p.scenario, &p.response)),
+            channels: &p.channels,
+            legends: p.channels.iter().map(|c| c.name.clone()).collect(),
+            tmd_channels: Vec::new(),
+            band_hz: (1.0, 50.0),
+            model: Vec::new(),
+            identification: Some((9.79, &p.result)),
+            scene: SceneOptions::default(),
+            modes: None,
+        };
+        let (layout, _) = log_run(rec.stream(), &run).expect("log");
+        assert_eq!(layout.pair_spectrum, drawn);
+        send_layout(rec.stream(), &Layout::Runs(vec![layout])).expect("layout");
+        rec.finish().expect("finish");
+        let s = read_summary(&path).expect("decode");
+        let base = "/identification/spectrum";
+        for part in ["frame", "ticks", "two_dof", "pair", "labels"] {
+            let e = format!("{base}/{part}");
+            assert_eq!(s.entities.contains_key(&e), drawn, "{e}");
+        }
+        // The stations' PSDs, not the TMD mass's (the simulation's TMD is not a station).
+        for c in &p.channels {
+            let e = format!("{base}/psd/{}", c.name);
+            let station = !p.response.tmds.iter().any(|t| t.name == c.name);
+            assert_eq!(s.entities.contains_key(&e), drawn && station, "{e}");
+        }
+    }
 }
 
 #[test]

@@ -101,6 +101,13 @@ pub fn run_data<'a>(cfg: &WorkspaceConfig, run: &'a Run, prefix: String) -> Resu
         simulation: run.simulation.as_ref().map(|s| (&s.scenario, &s.response)),
         channels: run.analysis()?,
         legends: run.record.channels.iter().map(|c| c.legend()).collect(),
+        tmd_channels: run
+            .record
+            .channels
+            .iter()
+            .filter(|c| !c.on_structure())
+            .map(|c| c.name.clone())
+            .collect(),
         band_hz: cfg.analysis.band_hz(run.record.fs_hz),
         model: run
             .trace
