@@ -8,7 +8,7 @@ on every numeric column except the labels and evaluated on a draw with another s
 Prints the confusion matrix and the accuracy per family; `--json FILE` also writes them.
 
     python examples/classifier.py --train out/train --test out/test
-    python examples/classifier.py --spanlab target/release/spanlab --n-train 2000 --n-test 1000
+    python examples/classifier.py --spanlab target/release/spanlab --n-train 6000 --n-test 1000
 
 With `--spanlab`, the two draws are made first (seeds --seed-train and --seed-test).
 """
@@ -140,7 +140,7 @@ def main():
     ap.add_argument("--test", help="a sweep's output folder to evaluate on")
     ap.add_argument("--spanlab", help="the spanlab binary: make both draws first")
     ap.add_argument("--spec", default="pipelines/field-sweep.toml")
-    ap.add_argument("--n-train", type=int, default=2000)
+    ap.add_argument("--n-train", type=int, default=6000)
     ap.add_argument("--n-test", type=int, default=1000)
     ap.add_argument("--seed-train", type=int, default=101)
     ap.add_argument("--seed-test", type=int, default=202)
