@@ -65,10 +65,10 @@ fn paper() -> Paper {
     }
 }
 
-fn write(p: &Paper, sinks: &Sinks) -> spanlab_rerun::Finished {
-    let rec = Recorder::open("spanlab-test", "paper run", sinks).expect("open");
-    let d = RunData {
-        tmd: None,
+/// The paper run's recording data, with the blind decision `tmd` when given.
+fn run_data<'a>(p: &'a Paper, tmd: Option<&'a spanlab_identify::TmdDecision>) -> RunData<'a> {
+    RunData {
+        tmd: tmd.map(|d| (d, true)),
         prefix: String::new(),
         title: "paper".into(),
         simulation: Some((&p.scenario, &p.response)),
@@ -80,8 +80,12 @@ fn write(p: &Paper, sinks: &Sinks) -> spanlab_rerun::Finished {
         identification: Some((9.79, &p.result)),
         scene: SceneOptions::default(),
         modes: None,
-    };
-    let (layout, scene) = log_run(rec.stream(), &d).expect("log");
+    }
+}
+
+fn write(p: &Paper, sinks: &Sinks) -> spanlab_rerun::Finished {
+    let rec = Recorder::open("spanlab-test", "paper run", sinks).expect("open");
+    let (layout, scene) = log_run(rec.stream(), &run_data(p, None)).expect("log");
     assert_eq!(scene.expect("scene").exaggeration, 500.0);
     send_layout(rec.stream(), &Layout::Runs(vec![layout])).expect("layout");
     rec.finish().expect("finish")
@@ -230,21 +234,7 @@ fn a_decided_pair_is_drawn_on_the_stations_spectra_only() {
             },
         )
         .expect("open");
-        let run = RunData {
-            tmd: decision.map(|d| (d, true)),
-            prefix: String::new(),
-            title: "paper".into(),
-            simulation: Some((&p.scenario, &p.response)),
-            channels: &p.channels,
-            legends: p.channels.iter().map(|c| c.name.clone()).collect(),
-            tmd_channels: Vec::new(),
-            band_hz: (1.0, 50.0),
-            model: Vec::new(),
-            identification: Some((9.79, &p.result)),
-            scene: SceneOptions::default(),
-            modes: None,
-        };
-        let (layout, _) = log_run(rec.stream(), &run).expect("log");
+        let (layout, _) = log_run(rec.stream(), &run_data(&p, decision)).expect("log");
         assert_eq!(layout.pair_spectrum, drawn);
         send_layout(rec.stream(), &Layout::Runs(vec![layout])).expect("layout");
         rec.finish().expect("finish");
