@@ -78,13 +78,17 @@ pub fn log_run(
     if let Some((f0, r)) = d.identification {
         log_identification(rec, p, &d.title, f0, r, d.tmd)?;
     }
-    let mut tmd_channels = d.tmd_channels.clone();
-    if let Some((_, r)) = d.simulation {
-        tmd_channels.extend(r.tmds.iter().map(|t| t.name.clone()));
-    }
-    tmd_channels.retain(|c| d.channels.iter().any(|a| &a.name == c));
-    tmd_channels.sort();
-    tmd_channels.dedup();
+    // In the channels' order, each once.
+    let simulated: Vec<&str> = d
+        .simulation
+        .map(|(_, r)| r.tmds.iter().map(|t| t.name.as_str()).collect())
+        .unwrap_or_default();
+    let tmd_channels: Vec<String> = d
+        .channels
+        .iter()
+        .map(|a| a.name.clone())
+        .filter(|c| d.tmd_channels.contains(c) || simulated.contains(&c.as_str()))
+        .collect();
     let stations: Vec<&ChannelAnalysis> = d
         .channels
         .iter()
