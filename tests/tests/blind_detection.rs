@@ -232,9 +232,10 @@ fn a_small_draw_of_the_development_set_keeps_bare_spans_bare() {
     let mut spec = DetectionSetSpec::read(&spec_path).expect("spec");
     spec.seed = 3; // neither the calibration draw (1) nor the README's (2)
     let cfg = WorkspaceConfig::default();
-    let outcomes = spec.evaluate(&cfg, 40).expect("draw");
-    assert_eq!(outcomes.len(), 40);
-    let bare: Vec<_> = outcomes
+    // Case i comes from its own stream of the seed: the first 40 of 100 are a 40-record draw.
+    let outcomes = spec.evaluate(&cfg, 100).expect("draw");
+    assert_eq!(outcomes.len(), 100);
+    let bare: Vec<_> = outcomes[..40]
         .iter()
         .filter(|o| !o.label && o.family.stations >= 2)
         .collect();
@@ -247,14 +248,16 @@ fn a_small_draw_of_the_development_set_keeps_bare_spans_bare() {
         "{false_alarms} of {}",
         bare.len()
     );
-    // The detected TMDs' frequencies: the median error within the 3 %.
+    // The detected TMDs' frequencies over the 100: the median error within the 3 %
+    // (a median over the few detections of 40 records swings by several percent).
     let mut errors: Vec<f64> = outcomes
         .iter()
-        .filter(|o| o.label && o.f_tmd_hz.is_some())
+        .filter(|o| o.label && !o.undecided && o.verdict != Verdict::NoTmd)
+        .filter(|o| o.f_tmd_hz.is_some())
         .map(|o| (o.f_tmd_hz.expect("f_t") / o.truth.expect("truth").f_tmd_hz - 1.0).abs())
         .collect();
     errors.sort_by(f64::total_cmp);
-    assert!(errors.len() >= 3, "{errors:?}");
+    assert!(errors.len() >= 10, "{errors:?}");
     assert!(errors[errors.len() / 2] < 0.03, "{errors:?}");
 }
 

@@ -17,6 +17,11 @@
 //!   spectral matrix against the two-DOF accelerance's (broadband force on the structure),
 //!   log-normal of spread `spectrum_sigma`, against log-uniform within `spectrum_range`.
 //!
+//! The structural damping ξ_s the inversion needs is searched over
+//! `structure_damping_range` (a heavy TMD's pair swaps its roles within a few tenths of a
+//! percent of it): the inversion kept is the one whose `design` and `spectrum` terms, with a
+//! log-normal prior about the other modes' median damping, are best.
+//!
 //! With a prior on f_s (`--f0-hz`), a pair must straddle it, f_s is the prior's, and the
 //! PSD split test scored against it joins as its clamped log-odds (`psd-split`), unless
 //! the pair's shapes differ. Without any pair, the most damped mode may be a merged pair:
@@ -69,9 +74,11 @@ pub struct DetectionCriteria {
     /// The largest peak-amplitude ratio of a TMD pair in the two-DOF model (beyond it, a
     /// Gaussian fall-off of width `design_width` in log units).
     pub max_pair_level_ratio: f64,
-    /// Structural damping assumed in the inversion when no other mode tells (a uniform
-    /// range; the middle is the point estimate).
+    /// Structural damping searched by the inversion (the pair's own modes cannot tell it).
     pub structure_damping_range: (f64, f64),
+    /// Width (natural-log units) of the prior on the structural damping about the other
+    /// modes' median damping, when the record has other modes.
+    pub structure_damping_sigma: f64,
     /// Calibration σ(a·LLR + b): a.
     pub calibration_slope: f64,
     /// Calibration: b.
@@ -110,10 +117,11 @@ impl Default for DetectionCriteria {
             spectrum_range: 30.0,
             max_pair_level_ratio: 20.0,
             structure_damping_range: (0.002, 0.02),
+            structure_damping_sigma: std::f64::consts::LN_2,
             // Fitted by `spanlab detection-set datasets/tmd-detection.toml --calibrate` on
             // the development draw (seed 1, 2000 records).
-            calibration_slope: 0.461,
-            calibration_offset: 0.391,
+            calibration_slope: 0.537,
+            calibration_offset: 0.502,
             tuning_tolerance: 0.05,
             damping_band: (0.6, 1.4),
             interval_draws: 200,
@@ -295,9 +303,10 @@ impl DetectionCriteria {
     }
 }
 
-/// Structural damping for the inversion: the median damping of the modes outside the pair
-/// that look natural, clamped into the criteria's range; else the range's middle.
-fn structure_damping(modes: &[Mode], skip: (usize, usize), c: &DetectionCriteria) -> f64 {
+/// What the other modes say of the structural damping: the median damping of the modes
+/// outside the pair that look natural, clamped into the criteria's range (None: no other
+/// mode).
+fn structure_damping(modes: &[Mode], skip: (usize, usize), c: &DetectionCriteria) -> Option<f64> {
     let (lo, hi) = c.structure_damping_range;
     let mut others: Vec<f64> = modes
         .iter()
@@ -307,11 +316,26 @@ fn structure_damping(modes: &[Mode], skip: (usize, usize), c: &DetectionCriteria
         .filter(|x| *x > 0.0 && *x <= 1.5 * hi)
         .collect();
     if others.is_empty() {
-        return 0.5 * (lo + hi);
+        return None;
     }
     others.sort_by(f64::total_cmp);
-    others[others.len() / 2].clamp(lo, hi)
+    Some(others[others.len() / 2].clamp(lo, hi))
 }
+
+/// The structural damping ratios the inversion tries: [`STRUCTURE_DAMPING_STEPS`]
+/// log-spaced over the criteria's range, and the other modes' median when there is one.
+fn structure_damping_trials(hint: Option<f64>, c: &DetectionCriteria) -> Vec<f64> {
+    let (lo, hi) = c.structure_damping_range;
+    let n = STRUCTURE_DAMPING_STEPS;
+    let mut v: Vec<f64> = (0..n)
+        .map(|k| lo * (hi / lo).powf(k as f64 / (n - 1) as f64))
+        .collect();
+    v.extend(hint);
+    v
+}
+
+/// Steps of the structural-damping search of [`candidate`].
+const STRUCTURE_DAMPING_STEPS: usize = 13;
 
 /// The first singular value's amplitude (√ of the power) near `f_hz`: the largest within
 /// one resolution cell.
@@ -346,6 +370,41 @@ fn invert_with_prior(p: &PairPoles, f0_hz: f64, xi_s: f64) -> Option<TwoDof> {
     })
 }
 
+/// The two-DOF spectrum test: under broadband force on the structure, the pair's peak
+/// amplitudes at the structure's stations stand in the ratio |A(f₋)| / |A(f₊)| of `sys`.
+/// None when the spectrum has no amplitude at either peak.
+fn spectrum_llr(
+    modal: &ModalResult,
+    poles: &PairPoles,
+    sys: &TwoDof,
+    c: &DetectionCriteria,
+) -> Option<(f64, String)> {
+    let lo = amplitude_at(&modal.spectrum, poles.f_low_hz)?;
+    let hi = amplitude_at(&modal.spectrum, poles.f_high_hz)?;
+    if !(lo > 0.0 && hi > 0.0) {
+        return None;
+    }
+    let predicted =
+        structure_accelerance(sys, poles.f_low_hz) / structure_accelerance(sys, poles.f_high_hz);
+    let observed = lo / hi;
+    let z = (observed / predicted).ln() / c.spectrum_sigma;
+    // A TMD acts on the mode only when both modes of its pair carry the structure's
+    // motion: a model pair whose peaks differ by more than `max_pair_level_ratio` is a
+    // weak mode beside a strong one (noise, or a TMD too far off to matter).
+    let lopsided = log_excess(
+        predicted.max(1.0 / predicted),
+        (0.0, c.max_pair_level_ratio),
+    );
+    let z = z.hypot(lopsided / c.design_width);
+    let t = (-0.5 * z * z - (c.spectrum_sigma * (2.0 * std::f64::consts::PI).sqrt()).ln()
+        + (2.0 * c.spectrum_range.ln()).ln())
+    .max(-20.0);
+    Some((
+        t,
+        format!("peak amplitude ratio f₋/f₊ {observed:.3}, the two-DOF model's {predicted:.3}"),
+    ))
+}
+
 fn candidate(
     modal: &ModalResult,
     modes: &[Mode],
@@ -371,12 +430,59 @@ fn candidate(
             return None;
         }
     }
-    let xi_s = structure_damping(modes, (i, j), c);
-    let sys = match prior {
-        Some(p) => invert_with_prior(&poles, p.f0_hz, xi_s)?,
-        None => invert_pair(&poles, xi_s).or_else(|| invert_pair(&poles, 0.0))?,
+    // The structural damping is not known, and a heavy TMD's inversion turns on it: a few
+    // tenths of a percent move the pair's roles (which of f₋, f₊ is the structure's).
+    // So it is searched: over the criteria's range, each inversion scored by how it fits
+    // the design ranges and the pair's peak amplitudes, with a log-normal prior of width
+    // `structure_damping_sigma` about the other modes' median damping when there are
+    // other modes. The undamped inversion is the last resort.
+    let hint = structure_damping(modes, (i, j), c);
+    let invert = |xs: f64| match prior {
+        Some(p) => invert_with_prior(&poles, p.f0_hz, xs),
+        None => invert_pair(&poles, xs),
+    };
+    let fit = |sys: &TwoDof| {
+        let spectrum = spectrum_llr(modal, &poles, sys, c).map_or(0.0, |t| t.0);
+        let prior_llr = hint.map_or(0.0, |h| {
+            -0.5 * ((sys.structure_damping_ratio / h).ln() / c.structure_damping_sigma).powi(2)
+        });
+        c.design_llr(sys).0 + spectrum + prior_llr
+    };
+    let trials = structure_damping_trials(hint, c);
+    let fits: Vec<(f64, TwoDof)> = trials
+        .iter()
+        .filter_map(|&xs| invert(xs))
+        .map(|sys| (fit(&sys), sys))
+        .collect();
+    let best = fits.iter().max_by(|a, b| a.0.total_cmp(&b.0));
+    // What the search costs: the log of the mean of the fits' likelihoods over the trials
+    // relative to the best (0 when every trial fits as well; −ln(trials) when one does).
+    let occam = best.map_or(0.0, |(top, _)| {
+        (fits.iter().map(|(f, _)| (f - top).exp()).sum::<f64>() / trials.len() as f64).ln()
+    });
+    let (sys, searched) = match best {
+        Some((_, sys)) => (*sys, true),
+        None => (invert(0.0)?, false),
     };
     let mut evidence = Vec::new();
+    if searched {
+        evidence.push(Evidence {
+            test: "structure-damping",
+            llr: occam,
+            says: format!(
+                "ξ_s {:.2} % fits best of {} trials over {:.1}–{:.1} % ({} invert){}",
+                100.0 * sys.structure_damping_ratio,
+                trials.len(),
+                100.0 * c.structure_damping_range.0,
+                100.0 * c.structure_damping_range.1,
+                fits.len(),
+                hint.map_or(String::new(), |h| format!(
+                    "; the other modes' median {:.2} %",
+                    100.0 * h
+                ))
+            ),
+        });
+    }
     let mac = (stations >= 2).then(|| mac(&a.shape_c64(), &b.shape_c64()));
     let shape = match mac {
         Some(m) => {
@@ -415,36 +521,12 @@ fn candidate(
             100.0 * mean_xi
         ),
     });
-    let mut llr = shape + design + damping;
-    // The two-DOF spectrum: under broadband force on the structure, the pair's peak
-    // amplitudes at the structure's stations stand in the ratio |A(f₋)| / |A(f₊)|.
-    if let (Some(lo), Some(hi)) = (
-        amplitude_at(&modal.spectrum, poles.f_low_hz),
-        amplitude_at(&modal.spectrum, poles.f_high_hz),
-    ) && lo > 0.0
-        && hi > 0.0
-    {
-        let predicted = structure_accelerance(&sys, poles.f_low_hz)
-            / structure_accelerance(&sys, poles.f_high_hz);
-        let observed = lo / hi;
-        let z = (observed / predicted).ln() / c.spectrum_sigma;
-        // A TMD acts on the mode only when both modes of its pair carry the structure's
-        // motion: a model pair whose peaks differ by more than `max_pair_level_ratio` is a
-        // weak mode beside a strong one (noise, or a TMD too far off to matter).
-        let lopsided = log_excess(
-            predicted.max(1.0 / predicted),
-            (0.0, c.max_pair_level_ratio),
-        );
-        let z = z.hypot(lopsided / c.design_width);
-        let t = (-0.5 * z * z - (c.spectrum_sigma * (2.0 * std::f64::consts::PI).sqrt()).ln()
-            + (2.0 * c.spectrum_range.ln()).ln())
-        .max(-20.0);
+    let mut llr = shape + design + damping + if searched { occam } else { 0.0 };
+    if let Some((t, says)) = spectrum_llr(modal, &poles, &sys, c) {
         evidence.push(Evidence {
             test: "spectrum",
             llr: t,
-            says: format!(
-                "peak amplitude ratio f₋/f₊ {observed:.3}, the two-DOF model's {predicted:.3}"
-            ),
+            says,
         });
         llr += t;
     }
