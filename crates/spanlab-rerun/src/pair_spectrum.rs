@@ -38,11 +38,15 @@ pub fn log_pair_spectrum(
     let freqs: Vec<f64> = lines.iter().map(|&k| first.psd.freqs_hz[k]).collect();
     // The stations' mean PSD carries the fitted curve's level (the stations share the
     // Welch set-up, so their lines are the same).
-    let psds: Vec<Vec<f64>> = stations
+    let shown: Vec<(&str, Vec<f64>)> = stations
         .iter()
         .filter(|a| a.psd.freqs_hz.len() == first.psd.freqs_hz.len())
-        .map(|a| lines.iter().map(|&k| a.psd.values[k]).collect())
+        .map(|a| {
+            let values = lines.iter().map(|&k| a.psd.values[k]).collect();
+            (a.name.as_str(), values)
+        })
         .collect();
+    let psds: Vec<&Vec<f64>> = shown.iter().map(|(_, p)| p).collect();
     let mean: Vec<f64> = (0..freqs.len())
         .map(|j| psds.iter().map(|p| p[j]).sum::<f64>() / psds.len() as f64)
         .collect();
@@ -53,7 +57,7 @@ pub fn log_pair_spectrum(
     };
     let top = psds
         .iter()
-        .flatten()
+        .flat_map(|p| p.iter())
         .copied()
         .fold(f64::MIN_POSITIVE, f64::max);
     // The model's peaks stand above the measured ones where the Welch lines smear a lightly
@@ -80,13 +84,13 @@ pub fn log_pair_spectrum(
             .map(|(f, v)| [axes.x(*f), axes.y(rel(*v))])
             .collect()
     };
-    for (i, (a, p)) in stations.iter().zip(&psds).enumerate() {
+    for (i, (name, p)) in shown.iter().enumerate() {
         rec.log_static(
-            format!("{base}/psd/{}", a.name),
+            format!("{base}/psd/{name}"),
             &LineStrips2D::new([curve(p)])
                 .with_colors([palette::channel(i)])
                 .with_radii([0.25f32])
-                .with_labels([format!("PSD {}", a.name)])
+                .with_labels([format!("PSD {name}")])
                 .with_show_labels(false),
         )?;
     }
