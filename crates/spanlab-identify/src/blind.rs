@@ -521,7 +521,7 @@ fn candidate(
             100.0 * mean_xi
         ),
     });
-    let mut llr = shape + design + damping + if searched { occam } else { 0.0 };
+    let mut llr = shape + design + damping + occam;
     if let Some((t, says)) = spectrum_llr(modal, &poles, &sys, c) {
         evidence.push(Evidence {
             test: "spectrum",

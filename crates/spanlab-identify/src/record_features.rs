@@ -298,8 +298,7 @@ fn single_mode_fit(f: &[f64], s: &[f64], peak_hz: f64) -> Option<SingleMode> {
         for j in 0..=40 {
             let xi = 0.001 * 300f64.powf(j as f64 / 40.0);
             for (gk, &fk) in g.iter_mut().zip(f) {
-                let r = fk / fn_hz;
-                *gk = r.powi(4) / ((1.0 - r * r).powi(2) + (2.0 * xi * r).powi(2));
+                *gk = lone_mode_shape(fk / fn_hz, xi);
             }
             // Minimise Σ ((A g + N − S)/S)²: normal equations in (A, N).
             let (mut gg, mut gn, mut nn, mut gs, mut ns) = (0.0, 0.0, 0.0, 0.0, 0.0);
@@ -344,6 +343,12 @@ fn single_mode_fit(f: &[f64], s: &[f64], peak_hz: f64) -> Option<SingleMode> {
         }
     }
     best.map(|(_, m)| m)
+}
+
+/// A lone mode's acceleration response squared under white force, r⁴/((1 − r²)² + (2ξr)²),
+/// at r = f/f_n.
+fn lone_mode_shape(r: f64, xi: f64) -> f64 {
+    r.powi(4) / ((1.0 - r * r).powi(2) + (2.0 * xi * r).powi(2))
 }
 
 fn value(e: &Option<Estimate>) -> Cell {
@@ -525,10 +530,7 @@ mod tests {
 
     fn single_mode(f: &[f64], fn_hz: f64, xi: f64) -> Vec<f64> {
         f.iter()
-            .map(|&fk| {
-                let r = fk / fn_hz;
-                r.powi(4) / ((1.0 - r * r).powi(2) + (2.0 * xi * r).powi(2))
-            })
+            .map(|&fk| lone_mode_shape(fk / fn_hz, xi))
             .collect()
     }
 

@@ -46,18 +46,17 @@ pub fn log_pair_spectrum(
             (a.name.as_str(), values)
         })
         .collect();
-    let psds: Vec<&Vec<f64>> = shown.iter().map(|(_, p)| p).collect();
     let mean: Vec<f64> = (0..freqs.len())
-        .map(|j| psds.iter().map(|p| p[j]).sum::<f64>() / psds.len() as f64)
+        .map(|j| shown.iter().map(|(_, p)| p[j]).sum::<f64>() / shown.len() as f64)
         .collect();
     // Its level from the lines within 5 % of the pair's two peaks.
     let peaks = [(0.95 * f_lo, 1.05 * f_lo), (0.95 * f_hi, 1.05 * f_hi)];
     let Some(model) = fitted_spectrum(&sys, &freqs, &mean, &peaks) else {
         return Ok(false);
     };
-    let top = psds
+    let top = shown
         .iter()
-        .flat_map(|p| p.iter())
+        .flat_map(|(_, p)| p.iter())
         .copied()
         .fold(f64::MIN_POSITIVE, f64::max);
     // The model's peaks stand above the measured ones where the Welch lines smear a lightly

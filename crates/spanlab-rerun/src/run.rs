@@ -23,8 +23,7 @@ pub struct RunData<'a> {
     pub channels: &'a [ChannelAnalysis],
     /// Legend per channel (same order), e.g. `L1 (x = 2.70 m)`.
     pub legends: Vec<String>,
-    /// Those of `channels` measured on a TMD mass, not on the structure (a simulation's TMDs
-    /// are counted whether listed or not).
+    /// Those of `channels` measured on a TMD mass, not on the structure (by their kind).
     pub tmd_channels: Vec<String>,
     /// Shown frequency band in Hz.
     pub band_hz: (f64, f64),
@@ -78,16 +77,12 @@ pub fn log_run(
     if let Some((f0, r)) = d.identification {
         log_identification(rec, p, &d.title, f0, r, d.tmd)?;
     }
-    // In the channels' order, each once.
-    let simulated: Vec<&str> = d
-        .simulation
-        .map(|(_, r)| r.tmds.iter().map(|t| t.name.as_str()).collect())
-        .unwrap_or_default();
+    // In the channels' order, only those the run has.
     let tmd_channels: Vec<String> = d
         .channels
         .iter()
         .map(|a| a.name.clone())
-        .filter(|c| d.tmd_channels.contains(c) || simulated.contains(&c.as_str()))
+        .filter(|c| d.tmd_channels.contains(c))
         .collect();
     let stations: Vec<&ChannelAnalysis> = d
         .channels

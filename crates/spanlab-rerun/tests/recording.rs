@@ -74,7 +74,7 @@ fn run_data<'a>(p: &'a Paper, tmd: Option<&'a spanlab_identify::TmdDecision>) ->
         simulation: Some((&p.scenario, &p.response)),
         channels: &p.channels,
         legends: p.channels.iter().map(|c| c.name.clone()).collect(),
-        tmd_channels: Vec::new(),
+        tmd_channels: p.response.tmds.iter().map(|t| t.name.clone()).collect(),
         band_hz: (1.0, 50.0),
         model: model_tracks(&p.trace, true),
         identification: Some((9.79, &p.result)),

@@ -44,6 +44,18 @@ fn db(v: f64) -> f64 {
     crate::stft::to_db(v)
 }
 
+/// The parabola through a peak's bin `b` and its neighbours `a`, `c` (dB): its vertex's
+/// offset from the bin (in bins, within ±½) and its height (dB).
+fn parabola(a: f64, b: f64, c: f64) -> (f64, f64) {
+    let den = a - 2.0 * b + c;
+    let delta = if den < 0.0 {
+        (0.5 * (a - c) / den).clamp(-0.5, 0.5)
+    } else {
+        0.0
+    };
+    (delta, b - 0.25 * (a - c) * delta)
+}
+
 /// Local maxima of a non-negative spectrum (e.g. a PSD), strongest first. Frequencies and
 /// values are refined by a parabola through the bin and its neighbours on the dB scale
 /// (exact for a Gaussian-shaped peak, which a Hann-windowed line nearly is).
@@ -132,14 +144,7 @@ pub fn find_peaks(freqs_hz: &[f64], values: &[f64], opts: &PeakOptions) -> Vec<P
     let mut peaks: Vec<Peak> = found
         .into_iter()
         .map(|(i, base)| {
-            let (a, b, c) = (db(v[i - 1]), db(v[i]), db(v[i + 1]));
-            let den = a - 2.0 * b + c;
-            let delta = if den < 0.0 {
-                (0.5 * (a - c) / den).clamp(-0.5, 0.5)
-            } else {
-                0.0
-            };
-            let peak_db = b - 0.25 * (a - c) * delta;
+            let (delta, peak_db) = parabola(db(v[i - 1]), db(v[i]), db(v[i + 1]));
             Peak {
                 freq_hz: freqs_hz[i] + delta * df,
                 value: 10f64.powf(peak_db / 10.0),
@@ -159,7 +164,8 @@ mod tests {
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
-    /// The definition, naively: every bin in dB, each local maximum's walks on that scale.
+    /// The definition, naively: every bin in dB, each local maximum's walks on that scale
+    /// (the same parabola: the search, not the interpolation, is under test).
     fn naive(freqs_hz: &[f64], values: &[f64], opts: &PeakOptions) -> Vec<Peak> {
         let n = values.len();
         let d: Vec<f64> = values.iter().map(|v| db(*v)).collect();
@@ -187,14 +193,7 @@ mod tests {
             if prominence < opts.min_prominence_db {
                 continue;
             }
-            let (a, b, c) = (d[i - 1], d[i], d[i + 1]);
-            let den = a - 2.0 * b + c;
-            let delta = if den < 0.0 {
-                (0.5 * (a - c) / den).clamp(-0.5, 0.5)
-            } else {
-                0.0
-            };
-            let peak_db = b - 0.25 * (a - c) * delta;
+            let (delta, peak_db) = parabola(d[i - 1], d[i], d[i + 1]);
             peaks.push(Peak {
                 freq_hz: f + delta * df,
                 value: 10f64.powf(peak_db / 10.0),

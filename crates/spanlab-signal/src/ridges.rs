@@ -142,8 +142,11 @@ pub fn track_ridges(s: &Spectrogram, opts: &RidgeOptions) -> Vec<Ridge> {
             }
         }
     }
-    done.extend(open.into_iter().map(|o| o.ridge));
-    done.retain(|r| r.times_s.len() >= opts.min_frames);
+    done.extend(
+        open.into_iter()
+            .map(|o| o.ridge)
+            .filter(|r| r.times_s.len() >= opts.min_frames),
+    );
     done.sort_by_key(|r| std::cmp::Reverse(r.times_s.len()));
     done
 }
