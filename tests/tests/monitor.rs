@@ -1,5 +1,5 @@
 //! `monitor`: a TMD drifting out of tune, record by record. Six ten-minute-class ambient
-//! records (120 s each here) of the paper's beam carrying a μ = 0.05 TMD whose frequency
+//! records (600 s each) of the paper's beam carrying a μ = 0.05 TMD whose frequency
 //! falls from 9.5 to 9.0 Hz (a spring losing stiffness); the monitoring table must follow
 //! the configured frequency (the truth, set in the scenario) record by record.
 
@@ -26,7 +26,7 @@ fn monitoring_follows_a_tmd_drifting_out_of_tune() {
     for (k, f_t) in truth.iter().enumerate() {
         let sets = [
             "moving_mass.mass_kg=0".to_string(),
-            "time.duration_s=120".into(),
+            "time.duration_s=600".into(),
             "ambient.psd_n2_per_hz=4".into(),
             "ambient.band_hz=[1.0, 50.0]".into(),
             "ambient.spread_points=8".into(),

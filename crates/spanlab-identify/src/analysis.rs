@@ -30,9 +30,9 @@ pub struct AnalysisConfig {
     /// Ridges kept per channel (the longest).
     pub max_ridges: usize,
     /// Most spectrogram frames per channel: a longer record's hop grows (in whole samples)
-    /// so that its frames span it in at most this many (at the default 2,048 and hop
-    /// 1/16 s, records up to 128 s keep the hop; a 600 s ambient record is seen every
-    /// 0.29 s, its 1 s windows still overlapping).
+    /// so that its frames span it in at most this many (at the default 1,024 and hop
+    /// 1/16 s, records up to 64 s keep the hop; a 600 s ambient record is seen every
+    /// 0.59 s, its 1 s windows still overlapping).
     pub max_frames: usize,
 }
 
@@ -46,7 +46,7 @@ impl Default for AnalysisConfig {
             f_max_hz: 50.0,
             ridge_prominence_db: 10.0,
             max_ridges: 3,
-            max_frames: 2048,
+            max_frames: 1024,
         }
     }
 }
@@ -344,17 +344,17 @@ mod tests {
             let s = Stft::new(&cfg.spectrogram(fs, n), fs).expect("settings");
             s.nperseg() - s.noverlap()
         };
-        // Up to 2,047 hops of 8 samples past the first window: the configured hop.
-        let edge = 128 + 2047 * 8;
-        assert_eq!((hop(edge), frames(edge)), (8, 2048));
+        // Up to 1,023 hops of 8 samples past the first window: the configured hop.
+        let edge = 128 + 1023 * 8;
+        assert_eq!((hop(edge), frames(edge)), (8, 1024));
         assert_eq!(hop(30 * 128), 8);
-        // One hop more (2,049 frames at 8): 16,384 samples over 2,047 hops is 8.004, so a
-        // hop of 9 and 1,821 frames; 600 s: 76,672 samples after the first window over
-        // 2,047 hops is 37.46 samples, so 38, and 2,018 frames.
-        assert_eq!((hop(edge + 7), frames(edge + 7)), (8, 2048));
-        assert_eq!((hop(edge + 8), frames(edge + 8)), (9, 1821));
-        assert_eq!((hop(600 * 128), frames(600 * 128)), (38, 2018));
-        // Beyond max_frames windows of 1 s, they abut.
+        // One hop more (1,025 frames at 8): 8,192 samples over 1,023 hops is 8.008, so a
+        // hop of 9 and 911 frames; 600 s: 76,672 samples after the first window over
+        // 1,023 hops is 74.95 samples, so 75, and 1,023 frames.
+        assert_eq!((hop(edge + 7), frames(edge + 7)), (8, 1024));
+        assert_eq!((hop(edge + 8), frames(edge + 8)), (9, 911));
+        assert_eq!((hop(600 * 128), frames(600 * 128)), (75, 1023));
+        // Beyond max_frames windows of 1 s (1,024 s), they abut.
         assert_eq!(hop(3000 * 128), 128);
     }
 

@@ -120,8 +120,8 @@ impl Default for DetectionCriteria {
             structure_damping_sigma: std::f64::consts::LN_2,
             // Fitted by `spanlab detection-set datasets/tmd-detection.toml --calibrate` on
             // the development draw (seed 1, 2000 records).
-            calibration_slope: 0.537,
-            calibration_offset: 0.502,
+            calibration_slope: 0.523,
+            calibration_offset: 0.489,
             tuning_tolerance: 0.05,
             damping_band: (0.6, 1.4),
             interval_draws: 200,

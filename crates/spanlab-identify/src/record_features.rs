@@ -291,8 +291,10 @@ fn plateau(structure: &[&ChannelAnalysis], f0_hz: f64) -> Option<Plateau> {
 /// any single mode: its misfit is larger.
 fn single_mode_fit(f: &[f64], s: &[f64], peak_hz: f64) -> Option<SingleMode> {
     let mut best: Option<(f64, SingleMode)> = None;
-    // One buffer for the shape at every grid point.
+    // One buffer for the shape at every grid point; the spectrum's logarithms once.
     let mut g = vec![0.0; f.len()];
+    let ln_s: Vec<f64> = s.iter().map(|v| v.max(f64::MIN_POSITIVE).ln()).collect();
+    let db_per_neper = 10.0 / std::f64::consts::LN_10;
     for i in 0..=60 {
         let fn_hz = peak_hz * (0.85 + 0.3 * i as f64 / 60.0);
         for j in 0..=40 {
@@ -320,16 +322,13 @@ fn single_mode_fit(f: &[f64], s: &[f64], peak_hz: f64) -> Option<SingleMode> {
                 floor = 0.0;
                 amp = (gs / gg).max(0.0);
             }
-            let misfit = (g
-                .iter()
-                .zip(s)
-                .map(|(gk, sk)| {
-                    let m = (amp * gk + floor).max(f64::MIN_POSITIVE);
-                    (10.0 * (m / sk.max(f64::MIN_POSITIVE)).log10()).powi(2)
-                })
-                .sum::<f64>()
-                / g.len() as f64)
-                .sqrt();
+            let misfit = db_per_neper
+                * (g.iter()
+                    .zip(&ln_s)
+                    .map(|(gk, lk)| ((amp * gk + floor).max(f64::MIN_POSITIVE).ln() - lk).powi(2))
+                    .sum::<f64>()
+                    / g.len() as f64)
+                    .sqrt();
             if best.as_ref().is_none_or(|(m, _)| misfit < *m) {
                 best = Some((
                     misfit,

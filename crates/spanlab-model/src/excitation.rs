@@ -16,14 +16,12 @@
 //! F(t) = (π I / 2d) sin(π (t − t₀)/d) over [t₀, t₀ + d], of the same impulse; the solvers
 //! split their steps at the blow (and, for a half-sine, into 32 pieces across it).
 
-use std::sync::Arc;
-
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
-use realfft::RealFftPlanner;
 use realfft::num_complex::Complex;
 use serde::{Deserialize, Serialize};
+use spanlab_signal::plans;
 
 use crate::error::ModelError;
 
@@ -289,6 +287,24 @@ impl InputSignal {
         }
     }
 
+    /// u at the input grid's node `node` (time `node` × `dt_s`, given as `t_s`): the ambient
+    /// samples of that node as they are (what [`InputSignal::at`] interpolates to there)
+    /// and the blows at `t_s`.
+    #[inline]
+    pub fn at_node(&self, node: usize, t_s: f64, u: &mut [f64]) {
+        u.iter_mut().for_each(|v| *v = 0.0);
+        let na = self.ambient_cols.len();
+        if na > 0 && !self.ambient.is_empty() {
+            let k = node.min(self.ambient.len() / na - 1);
+            for (j, &c) in self.ambient_cols.iter().enumerate() {
+                u[c] += self.ambient[k * na + j];
+            }
+        }
+        for b in &self.blows {
+            u[b.col] += b.force_n(t_s);
+        }
+    }
+
     /// The times in (a, b) where a step must be cut: ideal impulses, and the start, end and
     /// 31 interior points of each half-sine, ascending; times within [`EVENT_TOLERANCE`] of
     /// `a` or `b` belong to those ends (see [`InputSignal::jumps_near`]).
@@ -334,26 +350,10 @@ fn sinc(x: f64) -> f64 {
     }
 }
 
-/// The smallest 2^a 3^b 5^c ≥ n: an FFT length the mixed-radix transform does fast.
-fn smooth_length(n: usize) -> usize {
-    let mut m = n.max(2);
-    loop {
-        let mut r = m;
-        for p in [2, 3, 5] {
-            while r.is_multiple_of(p) {
-                r /= p;
-            }
-        }
-        if r == 1 {
-            return m;
-        }
-        m += 1;
-    }
-}
-
 /// Synthesises `forces` ambient forces of `a` on a grid of `dt_s` for `len` samples,
-/// `[sample][force]` row-major: over a period of n ≥ `len` samples (n an FFT-friendly
-/// length), each line k/(n Δt) in the band gets a complex Gaussian amplitude of variance
+/// `[sample][force]` row-major: over a period of n ≥ `len` samples (n from
+/// [`plans::fft_length`]), each line k/(n Δt) in the band (and only those lines draw
+/// numbers) gets a complex Gaussian amplitude of variance
 /// G(f_k)/sinc⁴(f_k Δt) · n/(2Δt) (G the one-sided PSD), a common part √ρ and an own part
 /// √(1 − ρ) for the correlation ρ; an inverse real FFT (realfft, divided by n) gives each
 /// force, of which the first `len` samples are kept.
@@ -362,9 +362,8 @@ pub(crate) fn synthesise(a: &Ambient, forces: usize, len: usize, dt_s: f64) -> V
     if len < 2 || forces == 0 {
         return out;
     }
-    let n = smooth_length(len);
-    let mut planner = RealFftPlanner::<f64>::new();
-    let inv: Arc<dyn realfft::ComplexToReal<f64>> = planner.plan_fft_inverse(n);
+    let n = plans::fft_length(len);
+    let inv = plans::real_inverse(n);
     let bins = n / 2 + 1;
     let mut rng = ChaCha8Rng::seed_from_u64(a.seed);
     let mut normal = || -> f64 { StandardNormal.sample(&mut rng) };
@@ -375,22 +374,29 @@ pub(crate) fn synthesise(a: &Ambient, forces: usize, len: usize, dt_s: f64) -> V
             if k == 0 || (n.is_multiple_of(2) && k == bins - 1) {
                 return 0.0;
             }
-            let g = a.psd_at(f) / sinc(f * dt_s).powi(4);
-            (g * n as f64 / (2.0 * dt_s) / 2.0).sqrt()
+            let g = a.psd_at(f);
+            if g <= 0.0 {
+                return 0.0;
+            }
+            (g / sinc(f * dt_s).powi(4) * n as f64 / (2.0 * dt_s) / 2.0).sqrt()
         })
         .collect();
     let (rho_c, rho_o) = (a.correlation.sqrt(), (1.0 - a.correlation).sqrt());
-    let common: Vec<Complex<f64>> = scale
+    // Amplitudes are drawn for the lines that carry power only (the band's), in line order:
+    // the common part's, then each force's own.
+    let lines: Vec<usize> = (0..bins).filter(|&k| scale[k] > 0.0).collect();
+    let common: Vec<Complex<f64>> = lines
         .iter()
-        .map(|s| Complex::new(s * normal(), s * normal()))
+        .map(|&k| Complex::new(scale[k] * normal(), scale[k] * normal()))
         .collect();
     let mut spec = inv.make_input_vec();
     let mut x = inv.make_output_vec();
     let mut scratch = inv.make_scratch_vec();
     for j in 0..forces {
-        for k in 0..bins {
+        spec.iter_mut().for_each(|c| *c = Complex::new(0.0, 0.0));
+        for (&k, c) in lines.iter().zip(&common) {
             let own = Complex::new(scale[k] * normal(), scale[k] * normal());
-            spec[k] = common[k] * rho_c + own * rho_o;
+            spec[k] = c * rho_c + own * rho_o;
         }
         spec[0].im = 0.0;
         spec[bins - 1].im = 0.0;

@@ -53,7 +53,9 @@ pub struct Decay {
 /// The damping ratio of the mode at `freq_hz` from the free decay in `x`: the record is
 /// band-passed to ±`rel_band` of the frequency (zero-phase, a raised-cosine mask in the
 /// frequency domain), its
-/// envelope is the modulus of the analytic signal, and ln(envelope) is fitted with a line
+/// envelope is the modulus of the analytic signal (taken at every D-th sample, D a power of
+/// two that leaves at least four envelope samples per 1/bandwidth), and ln(envelope) is
+/// fitted with a line
 /// from where the envelope has fallen to 80 % of its peak until it reaches ten times the
 /// envelope's 10th percentile after the peak (the noise) or the record ends. ξ = σ / (2π f).
 pub fn free_decay_damping(
@@ -71,12 +73,12 @@ pub fn free_decay_damping(
         });
     }
     let mean = x.iter().sum::<f64>() / n as f64;
-    // Zero-padded to twice the length: the band-pass is a linear, not a circular, filter.
-    let nfft = (2 * n).next_power_of_two();
+    // Zero-padded to at least twice the length: the band-pass is a linear, not a circular,
+    // filter.
+    let nfft = crate::plans::fft_length(2 * n);
     // The real signal's spectrum (bins 0..=nfft/2; the negative frequencies are masked
     // out below in any case).
     let fwd = crate::plans::real_forward(nfft);
-    let inv = crate::plans::complex_inverse(nfft);
     let mut real = fwd.make_input_vec();
     for (r, v) in real.iter_mut().zip(x) {
         *r = v - mean;
@@ -84,22 +86,38 @@ pub fn free_decay_damping(
     let mut half = fwd.make_output_vec();
     // Buffers come from the plan: lengths match, so this cannot fail.
     let _ = fwd.process(&mut real, &mut half);
-    let mut buf = vec![Complex64::new(0.0, 0.0); nfft];
-    buf[..half.len()].copy_from_slice(&half);
+    // Analytic signal of the band: positive frequencies only, doubled, under a raised-cosine
+    // window centred on the mode (a smooth mask: no ringing in time). Its lines lie within
+    // `span` bins: shifted down to 0 (which leaves the modulus as it is), an inverse FFT of
+    // nfft/D points gives the envelope exactly at every D-th sample, D the largest power of
+    // two that keeps 4 points a line of the band (the envelope is smooth over 1/bandwidth).
     let half_width = rel_band * freq_hz;
-    for (k, b) in buf.iter_mut().enumerate() {
-        let f = k as f64 * fs_hz / nfft as f64;
-        // Analytic signal of the band: positive frequencies only, doubled, under a raised-
-        // cosine window centred on the mode (a smooth mask: no ringing in time).
-        let d = (f - freq_hz) / half_width;
-        *b = if k > 0 && k < nfft / 2 && d.abs() < 1.0 {
-            *b * (1.0 + (std::f64::consts::PI * d).cos())
-        } else {
-            Complex64::new(0.0, 0.0)
-        };
+    let df = fs_hz / nfft as f64;
+    let k_lo = (((freq_hz - half_width) / df).floor().max(1.0)) as usize;
+    let k_hi = (((freq_hz + half_width) / df).ceil() as usize).min(nfft / 2 - 1);
+    if k_hi < k_lo {
+        return Ok(None);
     }
-    inv.process(&mut buf);
-    let env: Vec<f64> = buf[..n].iter().map(|c| c.norm() / nfft as f64).collect();
+    let span = k_hi - k_lo + 1;
+    let mut dec = 1;
+    while nfft.is_multiple_of(2 * dec) && nfft / (2 * dec) >= 4 * span && 2 * dec <= n / 16 {
+        dec *= 2;
+    }
+    let len = nfft / dec;
+    let mut buf = vec![Complex64::new(0.0, 0.0); len];
+    for k in k_lo..=k_hi {
+        let d = (k as f64 * df - freq_hz) / half_width;
+        if d.abs() < 1.0 {
+            buf[k - k_lo] = half[k] * (1.0 + (std::f64::consts::PI * d).cos());
+        }
+    }
+    crate::plans::complex_inverse(len).process(&mut buf);
+    // env[j] is the envelope at sample j·dec.
+    let env: Vec<f64> = buf[..n.div_ceil(dec)]
+        .iter()
+        .map(|c| c.norm() / nfft as f64)
+        .collect();
+    let m_env = env.len();
     let (k_peak, peak) = env
         .iter()
         .enumerate()
@@ -120,17 +138,18 @@ pub fn free_decay_damping(
         + env[start..]
             .iter()
             .position(|v| *v <= floor.max(peak * 1e-6))
-            .unwrap_or(n - start);
+            .unwrap_or(m_env - start);
     // Leave the band-pass filter's time spread, 1/bandwidth, at each end.
-    let guard = (fs_hz / (2.0 * rel_band * freq_hz)) as usize;
+    let guard = (fs_hz / (2.0 * rel_band * freq_hz) / dec as f64) as usize;
     let (a, b) = (start + guard, stop.saturating_sub(guard));
     if b <= a + 8 {
         return Ok(None);
     }
+    let fs_env = fs_hz / dec as f64;
     let (mut st, mut sy, mut stt, mut sty, mut syy) = (0.0, 0.0, 0.0, 0.0, 0.0);
     let m = (b - a) as f64;
     for (k, e) in env.iter().enumerate().take(b).skip(a) {
-        let t = k as f64 / fs_hz;
+        let t = k as f64 / fs_env;
         let y = e.ln();
         st += t;
         sy += y;
@@ -144,8 +163,8 @@ pub fn free_decay_damping(
     Ok(Some(Decay {
         damping_ratio: sigma / (2.0 * std::f64::consts::PI * freq_hz),
         decay_rate_per_s: sigma,
-        fit_start_s: a as f64 / fs_hz,
-        fit_end_s: b as f64 / fs_hz,
+        fit_start_s: a as f64 / fs_env,
+        fit_end_s: b as f64 / fs_env,
         r_squared: r2,
     }))
 }

@@ -144,11 +144,15 @@ pub fn find_peaks(freqs_hz: &[f64], values: &[f64], opts: &PeakOptions) -> Vec<P
     let mut peaks: Vec<Peak> = found
         .into_iter()
         .map(|(i, base)| {
-            let (delta, peak_db) = parabola(db(v[i - 1]), db(v[i]), db(v[i + 1]));
+            // The neighbours' levels relative to the bin and the prominence, in dB, from
+            // ratios: three logarithms a peak, not five.
+            let c = key(v[i]);
+            let rel = |u: f64| 10.0 * (key(u) / c).log10();
+            let (delta, rise_db) = parabola(rel(v[i - 1]), 0.0, rel(v[i + 1]));
             Peak {
                 freq_hz: freqs_hz[i] + delta * df,
-                value: 10f64.powf(peak_db / 10.0),
-                prominence_db: db(v[i]) - db(v[base]),
+                value: c * 10f64.powf(rise_db / 10.0),
+                prominence_db: -rel(v[base]),
                 bin: i,
             }
         })
@@ -230,11 +234,23 @@ mod tests {
                 min_prominence_db: rng.random_range(0.0..12.0),
                 max_peaks: rng.random_range(1..10),
             };
-            assert_eq!(
+            // The same peaks, in the same order; their numbers to rounding (the search takes
+            // its logarithms of ratios, the reference of each value).
+            let (got, want) = (
                 find_peaks(&freqs, &values, &opts),
                 naive(&freqs, &values, &opts),
-                "case {case}"
             );
+            assert_eq!(got.len(), want.len(), "case {case}");
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * (1.0 + b.abs());
+            for (g, w) in got.iter().zip(&want) {
+                assert!(
+                    g.bin == w.bin
+                        && close(g.freq_hz, w.freq_hz)
+                        && close(g.value, w.value)
+                        && close(g.prominence_db, w.prominence_db),
+                    "case {case}: {g:?} against {w:?}"
+                );
+            }
         }
     }
 }

@@ -4,6 +4,8 @@
 //! blows (an ideal impulse adds M₀⁻¹ B I to the velocities at its instant; a half-sine is
 //! followed through 32 pieces, each interpolated linearly). Outputs are every Δt; the
 //! accelerations are exact at the samples, q̈ = M₀⁻¹ (B u − C₀ q̇ − K₀ q).
+//! An output step with no cut and its input on the grid is its four steps composed into
+//! one (x ← Φ⁴ x plus the five nodes' inputs, each through its own matrix).
 
 use std::collections::HashMap;
 
@@ -48,6 +50,58 @@ impl Step {
     }
 }
 
+/// `sub` whole steps of the same size in one, for an input known at their `sub + 1` nodes:
+/// x ← Φ^s x + Σⱼ Gⱼ uⱼ with G₀ = Φ^(s−1) (Γ₀ − Γ₁), Gⱼ = Φ^(s−1−j) (Φ Γ₁ + Γ₀ − Γ₁) for
+/// 0 < j < s and G_s = Γ₁ (the single step x ← Φ x + (Γ₀ − Γ₁) u₀ + Γ₁ u₁, composed).
+struct Composite {
+    phi: Vec<f64>,
+    /// `[node][state][input]`.
+    g: Vec<f64>,
+    nodes: usize,
+}
+
+impl Composite {
+    fn of(d: &Discrete, sub: usize) -> Self {
+        let a = &d.gamma0 - &d.gamma1;
+        let b = &d.gamma1;
+        let mid = &d.phi * b + &a;
+        let mut g = vec![b.clone(); sub + 1];
+        let mut power = d.phi.clone_owned();
+        power.fill_with_identity();
+        for j in (0..sub).rev() {
+            // power = Φ^(sub−1−j)
+            g[j] = if j == 0 { &power * &a } else { &power * &mid };
+            power = &power * &d.phi;
+        }
+        Self {
+            phi: rows(&power),
+            g: g.iter().flat_map(rows).collect(),
+            nodes: sub + 1,
+        }
+    }
+
+    /// x ← Φ^s x + Σⱼ Gⱼ uⱼ, `u` the nodes' inputs `[node][input]`.
+    #[inline]
+    fn apply(&self, x: &mut [f64], next: &mut [f64], u: &[f64]) {
+        let ns = x.len();
+        let p = u.len() / self.nodes;
+        for i in 0..ns {
+            let row = &self.phi[i * ns..(i + 1) * ns];
+            let mut acc: f64 = row.iter().zip(x.iter()).map(|(r, v)| r * v).sum();
+            for j in 0..self.nodes {
+                let g = &self.g[(j * ns + i) * p..(j * ns + i + 1) * p];
+                acc += g
+                    .iter()
+                    .zip(&u[j * p..(j + 1) * p])
+                    .map(|(a, b)| a * b)
+                    .sum::<f64>();
+            }
+            next[i] = acc;
+        }
+        x.copy_from_slice(next);
+    }
+}
+
 /// Runs the forced, mass-free structure over `steps` output steps of `dt` into `traj`
 /// (whose first row holds the initial state).
 pub(crate) fn run(
@@ -73,7 +127,12 @@ pub(crate) fn run(
         crate::excitation::INPUT_OVERSAMPLING
     };
     let h = dt / sub as f64;
-    let regular = Step::of(&lti.discretize(h));
+    let on_grid = (f.input.dt_s - h).abs() <= 1e-12 * h;
+    let discrete = lti.discretize(h);
+    let regular = Step::of(&discrete);
+    // Output steps with no cut and the input on the grid: their `sub` steps in one.
+    let whole = (sub > 1).then(|| Composite::of(&discrete, sub));
+    let mut nodes = vec![0.0; (sub + 1) * p];
     let mut cache: HashMap<u64, Step> = HashMap::new();
     let minv = &system.free_m_inv;
     // M₀⁻¹ B (n × p) for the jumps and the accelerations.
@@ -105,7 +164,11 @@ pub(crate) fn run(
         let row = k * n;
         traj.q[row..row + n].copy_from_slice(&x[..n]);
         traj.qd[row..row + n].copy_from_slice(&x[n..]);
-        f.input.at(t, u);
+        if on_grid {
+            f.input.at_node(k * sub, t, u);
+        } else {
+            f.input.at(t, u);
+        }
         for i in 0..n {
             let mut a: f64 = (0..p).map(|j| mb[i * p + j] * u[j]).sum();
             for j in 0..n {
@@ -122,6 +185,30 @@ pub(crate) fn run(
     // same time to the bit: both are the step's index times h).
     let mut have_start = false;
     for k in 0..steps {
+        if let Some(w) = whole.as_ref().filter(|_| active && on_grid) {
+            let (a, bnd) = (k as f64 * dt, (k + 1) as f64 * dt);
+            f.input.cuts_in(a, bnd, &mut cuts);
+            if cuts.is_empty() {
+                if have_start {
+                    nodes[..p].copy_from_slice(&u1);
+                } else {
+                    f.input.at_node(k * sub, a, &mut nodes[..p]);
+                }
+                for j in 1..=sub {
+                    let t = (k * sub + j) as f64 * h;
+                    f.input
+                        .at_node(k * sub + j, t, &mut nodes[j * p..(j + 1) * p]);
+                }
+                w.apply(&mut x, &mut next, &nodes);
+                u1.copy_from_slice(&nodes[sub * p..]);
+                have_start = true;
+                for (col, imp) in f.input.jumps_near(bnd, h) {
+                    jump(&mut x, col, imp);
+                }
+                write(k + 1, &x, bnd, traj, &mut u0);
+                continue;
+            }
+        }
         for s in 0..sub {
             let a = (k * sub + s) as f64 * h;
             let bnd = (k * sub + s + 1) as f64 * h;
@@ -131,12 +218,20 @@ pub(crate) fn run(
             }
             f.input.cuts_in(a, bnd, &mut cuts);
             if cuts.is_empty() {
+                // Whole steps end on the input grid's nodes when its step is h.
+                let node = k * sub + s;
                 if have_start {
                     std::mem::swap(&mut u0, &mut u1);
+                } else if on_grid {
+                    f.input.at_node(node, a, &mut u0);
                 } else {
                     f.input.at(a, &mut u0);
                 }
-                f.input.at(bnd, &mut u1);
+                if on_grid {
+                    f.input.at_node(node + 1, bnd, &mut u1);
+                } else {
+                    f.input.at(bnd, &mut u1);
+                }
                 regular.apply(&mut x, &mut next, &u0, &u1);
                 have_start = true;
             } else {
@@ -166,4 +261,48 @@ pub(crate) fn run(
         write(k + 1, &x, t, traj, &mut u0);
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The composite of four steps against the four steps taken one by one (the naive
+    /// reference), on a two-dof structure with two inputs and a random input at the nodes.
+    #[test]
+    fn a_composite_step_is_its_steps_taken_one_by_one() {
+        let (m, c, k) = (
+            [2.0, 0.3, 0.3, 1.0],
+            [0.4, -0.1, -0.1, 0.2],
+            [900.0, -300.0, -300.0, 500.0],
+        );
+        let b = [1.0, 0.5, -0.2, 1.0];
+        let lti = Lti::new(2, &m, &c, &k, &b, 2).expect("lti");
+        let d = lti.discretize(1.0 / 512.0);
+        let (single, whole) = (Step::of(&d), Composite::of(&d, 4));
+        let mut seed = 7u64;
+        let mut draw = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let nodes: Vec<f64> = (0..10).map(|_| 100.0 * draw()).collect();
+        let x0: Vec<f64> = (0..4).map(|_| draw()).collect();
+        let (mut x, mut next) = (x0.clone(), vec![0.0; 4]);
+        for j in 0..4 {
+            single.apply(
+                &mut x,
+                &mut next,
+                &nodes[2 * j..2 * j + 2],
+                &nodes[2 * j + 2..2 * j + 4],
+            );
+        }
+        let mut y = x0;
+        whole.apply(&mut y, &mut next, &nodes);
+        let scale = x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        for (a, b) in x.iter().zip(&y) {
+            assert!((a - b).abs() <= 1e-12 * scale, "{x:?} against {y:?}");
+        }
+    }
 }
