@@ -4,8 +4,8 @@
 //! damping ratios and mode shapes of a structure under ambient excitation or in free decay.
 //!
 //! - [`ssi`]: covariance-driven stochastic subspace identification over a sweep of model
-//!   orders (one SVD of the block Toeplitz matrix, faer), with reference channels and
-//!   channel scaling;
+//!   orders (one SVD of the block Toeplitz matrix, faer; each order's poles from nalgebra's
+//!   real Schur form and inverse iteration), with reference channels and channel scaling;
 //! - [`stabilisation`]: the stabilisation diagram's labels and the automatic selection of
 //!   modes by clustering stable poles (kodama);
 //! - [`fdd`]: FDD and EFDD from the cross-spectral density matrix;
@@ -20,6 +20,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod correlation;
+mod eigen;
 pub mod error;
 pub mod fdd;
 pub mod mac;

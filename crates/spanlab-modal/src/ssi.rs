@@ -9,7 +9,8 @@
 //! O = U_n S_n^½, C its first block row and A = O_↑⁺ O_↓ (O without its last, resp. first,
 //! block row). Because U has orthonormal columns this is A = S^−½ (I − W)⁻¹ P S^½ with
 //! P = U_↑ᵀU_↓ and W = U_lastᵀU_last, whose leading n×n blocks serve every order: one SVD,
-//! then an n×n solve and eigen-decomposition per order. A's eigenvalues μ give the poles
+//! then an n×n solve and eigen-decomposition per order (only the eigenvalues above the real
+//! axis and their vectors: [`crate::eigen`]). A's eigenvalues μ give the poles
 //! λ = ln(μ)·f_s (frequency |λ|/2π, damping −Re λ/|λ|) and its eigenvectors the complex
 //! mode shapes φ = C ψ at the channels.
 
@@ -20,8 +21,9 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::correlation::correlations;
+use crate::eigen::{EigenPair, upper_eigenpairs};
 use crate::error::ModalError;
-use crate::mac::{C64, mpc, mpd_deg};
+use crate::mac::{mpc, mpd_deg};
 use crate::stabilisation::{Pole, PoleStatus};
 
 /// Model orders of a stabilisation diagram: `min`, `min + step`, … up to `max`.
@@ -272,29 +274,23 @@ pub fn ssi_cov(
             let q = Mat::<f64>::from_fn(order, order, |a, b| f64::from(a == b) - w_mat[(a, b)]);
             let pn = p_mat.subrows(0, order).subcols(0, order);
             let b = q.partial_piv_lu().solve(pn);
-            let eig = b
-                .eigen()
-                .map_err(|_| ModalError::NoConvergence("an eigen-decomposition of A"))?;
-            let vals = eig.S().column_vector();
-            let vecs = eig.U();
+            // Real eigenvalues are no oscillating mode; one of each conjugate pair is kept.
+            // The shapes at the channels: C ψ, C the first block row of U (scaled back).
+            let c = nalgebra::DMatrix::from_fn(l, order, |a, j| first[(a, j)] * scales[a]);
+            let pairs = upper_eigenpairs(
+                nalgebra::DMatrix::from_fn(order, order, |i, j| b[(i, j)]),
+                1e-12,
+                &c,
+            )
+            .ok_or(ModalError::NoConvergence("an eigen-decomposition of A"))?;
             let mut at_order = Vec::new();
-            for k in 0..order {
-                let mu = vals[k];
-                if mu.im <= 1e-12 * mu.norm() {
-                    continue; // real eigenvalues: no oscillating mode; one of each conjugate pair
-                }
+            for EigenPair {
+                value: mu,
+                projected: shape,
+            } in pairs
+            {
                 let lam = Complex::new(mu.norm().ln(), mu.im.atan2(mu.re)) * fs_hz;
                 let w = lam.norm();
-                let shape: Vec<C64> = (0..l)
-                    .map(|a| {
-                        let mut s = C64::new(0.0, 0.0);
-                        for j in 0..order {
-                            let v = vecs[(j, k)];
-                            s += C64::new(v.re, v.im) * first[(a, j)];
-                        }
-                        s * scales[a]
-                    })
-                    .collect();
                 at_order.push(Pole {
                     order,
                     frequency_hz: w / (2.0 * std::f64::consts::PI),
