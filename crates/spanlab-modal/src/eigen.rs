@@ -4,9 +4,9 @@
 //! nalgebra's real Schur form B = Q T Qᵀ (Francis double-shift QR, with a cap on its sweeps)
 //! gives the eigenvalues; each wanted eigenvalue's vector then comes from inverse iteration
 //! on T − λI, which is upper Hessenberg, so its LU costs O(n²), and x = Q y (formed only
-//! through the projection the caller wants). At the orders of a stabilisation diagram (up to 60) this is about twice as
-//! fast as a full eigen-decomposition with every vector (faer's `eigen`, which the test
-//! below holds it against).
+//! through the projection the caller wants). At the orders of a stabilisation diagram (up
+//! to 60) this made the field sweep 1.4× faster than faer's full eigen-decomposition with
+//! every vector did (`eigen`, which the test below holds it against).
 
 use nalgebra::{Complex, DMatrix};
 

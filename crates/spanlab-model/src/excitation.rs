@@ -19,9 +19,9 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
+use realfft::RealFftPlanner;
 use realfft::num_complex::Complex;
 use serde::{Deserialize, Serialize};
-use spanlab_signal::plans;
 
 use crate::error::ModelError;
 
@@ -350,9 +350,27 @@ fn sinc(x: f64) -> f64 {
     }
 }
 
+/// The FFT length for `n` samples: the smallest 2^k, 3·2^k or 5·2^k at or above `n` (at
+/// least 2). The rule of `spanlab_signal::plans::fft_length`, which the model may not call
+/// (it depends on no other spanlab crate).
+fn fft_length(n: usize) -> usize {
+    let n = n.max(2);
+    [1usize, 3, 5]
+        .iter()
+        .map(|&f| {
+            let mut m = f;
+            while m < n {
+                m *= 2;
+            }
+            m
+        })
+        .min()
+        .unwrap_or(n)
+}
+
 /// Synthesises `forces` ambient forces of `a` on a grid of `dt_s` for `len` samples,
 /// `[sample][force]` row-major: over a period of n ≥ `len` samples (n from
-/// [`plans::fft_length`]), each line k/(n Δt) in the band (and only those lines draw
+/// [`fft_length`]), each line k/(n Δt) in the band (and only those lines draw
 /// numbers) gets a complex Gaussian amplitude of variance
 /// G(f_k)/sinc⁴(f_k Δt) · n/(2Δt) (G the one-sided PSD), a common part √ρ and an own part
 /// √(1 − ρ) for the correlation ρ; an inverse real FFT (realfft, divided by n) gives each
@@ -362,8 +380,8 @@ pub(crate) fn synthesise(a: &Ambient, forces: usize, len: usize, dt_s: f64) -> V
     if len < 2 || forces == 0 {
         return out;
     }
-    let n = plans::fft_length(len);
-    let inv = plans::real_inverse(n);
+    let n = fft_length(len);
+    let inv = RealFftPlanner::<f64>::new().plan_fft_inverse(n);
     let bins = n / 2 + 1;
     let mut rng = ChaCha8Rng::seed_from_u64(a.seed);
     let mut normal = || -> f64 { StandardNormal.sample(&mut rng) };

@@ -7,7 +7,8 @@
 //!
 //! Owns: the physics (structures, TMDs, loads, assembly, solvers, eigen-analysis, design
 //! rules, the closed-form checks) and the channel and label types every crate shares. May
-//! depend on: nalgebra, serde, rand. Never on polars, rerun or clap.
+//! depend on: nalgebra, serde, rand, realfft (the ambient forces' synthesis). Never on
+//! polars, rerun or clap.
 //!
 //! Conventions: SI units, carried in field names; positions x in metres from the support
 //! where the mass enters (the mass is at x = v t); displacements positive downwards and

@@ -58,7 +58,7 @@ mod tests {
     fn fft_lengths_are_the_least_of_their_family_at_or_above() {
         let family = |m: usize| {
             let mut r = m;
-            while r % 2 == 0 {
+            while r.is_multiple_of(2) {
                 r /= 2;
             }
             r == 1 || r == 3 || r == 5
