@@ -160,15 +160,19 @@ pub(crate) fn run(
             .collect()
     };
     let (mk, mc) = (times(&fr.k), times(&fr.c));
-    let write = |k: usize, x: &[f64], t: f64, traj: &mut Trajectory, u: &mut [f64]| {
-        let row = k * n;
-        traj.q[row..row + n].copy_from_slice(&x[..n]);
-        traj.qd[row..row + n].copy_from_slice(&x[n..]);
+    // The input at output sample k (time t).
+    let input_at = |k: usize, t: f64, u: &mut [f64]| {
         if on_grid {
             f.input.at_node(k * sub, t, u);
         } else {
             f.input.at(t, u);
         }
+    };
+    // Sample k's state and accelerations, `u` the input at its time.
+    let write = |k: usize, x: &[f64], traj: &mut Trajectory, u: &[f64]| {
+        let row = k * n;
+        traj.q[row..row + n].copy_from_slice(&x[..n]);
+        traj.qd[row..row + n].copy_from_slice(&x[n..]);
         for i in 0..n {
             let mut a: f64 = (0..p).map(|j| mb[i * p + j] * u[j]).sum();
             for j in 0..n {
@@ -178,7 +182,8 @@ pub(crate) fn run(
         }
     };
     // The start's sample (after any blow at t = 0).
-    write(0, &x, 0.0, traj, &mut u0);
+    input_at(0, 0.0, &mut u0);
+    write(0, &x, traj, &u0);
     let mut cuts = Vec::new();
     let active = f.is_active();
     // Whether `u1` holds the input at the coming step's start (the last step's end, the
@@ -205,7 +210,8 @@ pub(crate) fn run(
                 for (col, imp) in f.input.jumps_near(bnd, h) {
                     jump(&mut x, col, imp);
                 }
-                write(k + 1, &x, bnd, traj, &mut u0);
+                // The step's last node is the input at the sample.
+                write(k + 1, &x, traj, &u1);
                 continue;
             }
         }
@@ -258,7 +264,8 @@ pub(crate) fn run(
             }
         }
         let t = (k + 1) as f64 * dt;
-        write(k + 1, &x, t, traj, &mut u0);
+        input_at(k + 1, t, &mut u0);
+        write(k + 1, &x, traj, &u0);
     }
     Ok(())
 }
