@@ -217,6 +217,7 @@ fn the_calibration_fit_recovers_a_known_logistic() {
                 f_tmd_hz: None,
                 mass_ratio: None,
                 truth: None,
+                evidence: Vec::new(),
             }
         })
         .collect();
@@ -259,6 +260,56 @@ fn a_small_draw_of_the_development_set_keeps_bare_spans_bare() {
     errors.sort_by(f64::total_cmp);
     assert!(errors.len() >= 10, "{errors:?}");
     assert!(errors[errors.len() / 2] < 0.03, "{errors:?}");
+}
+
+#[test]
+fn light_tuned_tmds_whose_pair_merges_are_found_on_ambient_records_by_their_spectrum() {
+    use spanlab_workbench::detection_set::DetectionSetSpec;
+    // Ambient records of the development set's structures, 2-3 stations, no close mode: 12
+    // with a Den Hartog TMD of μ 0.5-1 % (a plateau SSI resolves as one damped mode or
+    // none) and 12 bare. Seed 5: not a draw anything was tuned on.
+    let spec_path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../datasets/tmd-detection.toml");
+    let mut spec = DetectionSetSpec::read(&spec_path).expect("spec");
+    spec.seed = 5;
+    let r = &mut spec.ranges;
+    r.excitation_weights = [1.0, 0.0, 0.0];
+    r.stations = vec![2, 3];
+    r.mass_ratio = [0.005, 0.01];
+    r.tuning = [1.0, 1.0];
+    r.damping_over_optimal = [1.0, 1.0];
+    r.as_built_fraction = 0.0;
+    r.close_mode_fraction = 0.0;
+    let cfg = WorkspaceConfig::default();
+    spec.ranges.tmd_fraction = 1.0;
+    let tmds = spec.evaluate(&cfg, 12).expect("draw");
+    spec.ranges.tmd_fraction = 0.0;
+    let bare = spec.evaluate(&cfg, 12).expect("draw");
+    let found = |o: &&spanlab_workbench::detection_set::Outcome| {
+        !o.undecided && o.verdict != Verdict::NoTmd
+    };
+    let by_spectrum = tmds
+        .iter()
+        .filter(found)
+        .filter(|o| {
+            o.evidence
+                .iter()
+                .any(|e| e.test == "merged-pair" && e.llr > 0.0)
+        })
+        .count();
+    let hits = tmds.iter().filter(found).count();
+    let false_alarms = bare.iter().filter(found).count();
+    eprintln!(
+        "{hits} of 12 light tuned TMDs found ({by_spectrum} by the spectrum test); \
+         {false_alarms} of 12 bare spans called TMDs"
+    );
+    // Before the merged-pair test, 4-5 of 12 such TMDs were found (README, limits table).
+    assert!(hits >= 8, "{hits} of 12 found");
+    assert!(by_spectrum >= 4, "{by_spectrum} found by the spectrum test");
+    assert!(
+        false_alarms <= 1,
+        "{false_alarms} of 12 bare spans called TMDs"
+    );
 }
 
 #[test]

@@ -25,8 +25,11 @@
 //! With a prior on f_s (`--f0-hz`), a pair must straddle it, f_s is the prior's, and the
 //! PSD split test scored against it joins as its clamped log-odds (`psd-split`), unless
 //! the pair's shapes differ. Without any pair, the most damped mode may be a merged pair:
-//! its `damping` term, capped at 0 and less `single_mode_penalty`, raises doubt but never
-//! decides. Three or more modes of one shape within `comb_ratio` are one drifting mode (a
+//! its `damping` term, capped at 0 and less `single_mode_penalty`, raises doubt but does not
+//! decide; on an ambient record its spectrum may (`merged-pair`: the two-DOF pair against one
+//! mode, fitted to the first singular value, [`crate::merged_pair`]; the statistic times
+//! `merged_llr_scale`, clamped to [0, `merged_llr_limit`]). Three or more modes of one shape
+//! within `comb_ratio` are one drifting mode (a
 //! mass on the span): the modal test is then undecided. The record's probability is
 //! σ(a·LLR + b), with (a, b) fitted on the development draw of the labelled set
 //! (`datasets/tmd-detection.toml`, seed 1) and reported on another draw (seed 2).
@@ -35,9 +38,10 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use serde::Serialize;
-use spanlab_modal::{ModalResult, Mode, SingularSpectrum, mac};
+use spanlab_modal::{Excitation, ModalResult, Mode, SingularSpectrum, mac};
 
 use crate::detect::{invert_split, logistic};
+use crate::merged_pair::{MergedPairFit, fit_merged_pair};
 use crate::two_dof::{PairPoles, TwoDof, den_hartog, invert_pair, structure_accelerance};
 
 /// Every threshold and scale of the blind detector, in one place.
@@ -97,6 +101,33 @@ pub struct DetectionCriteria {
     pub comb_ratio: f64,
     /// …and at least this MAC, three or more of them, are one drifting mode.
     pub comb_mac: f64,
+    /// The lone mode's merged-pair spectrum test ([`crate::merged_pair`]) fits the lines
+    /// within this frequency ratio of the mode (and short of the neighbouring modes).
+    pub merged_band_ratio: f64,
+    /// Fewest lines (resolution cells) it fits.
+    pub merged_min_lines: usize,
+    /// Fewest resolution cells across the fitted single mode's half-power band (2ξf): a
+    /// narrower peak is the window's shape.
+    pub merged_min_cells: f64,
+    /// The fitted pair's structure lies within this ratio of the mode's frequency.
+    pub merged_structure_ratio: f64,
+    /// μ range of the fitted pair.
+    pub merged_mass_ratio_range: (f64, f64),
+    /// f_t / f_opt range of the fitted pair.
+    pub merged_tuning_range: (f64, f64),
+    /// ξ_t / ξ_opt range of the fitted pair.
+    pub merged_damping_over_optimal_range: (f64, f64),
+    /// With two or more stations, the first singular vectors at the fitted pair's modes
+    /// must have at least this MAC (else two natural modes of different shape fill the band).
+    pub merged_min_mac: f64,
+    /// The test's statistic (log-likelihood gain less the Schwarz penalty) enters the
+    /// record's evidence times this factor (the lines are not independent: Hann windows
+    /// correlate neighbouring cells, and the model is only near the truth)…
+    pub merged_llr_scale: f64,
+    /// …clamped to [0, this]. Only its positive side counts: a statistic below 0 (the
+    /// penalty outweighs the gain) is what a bare mode and a TMD too weak or too far off to
+    /// shape the peak both give, so it says nothing either way.
+    pub merged_llr_limit: f64,
 }
 
 impl Default for DetectionCriteria {
@@ -120,8 +151,8 @@ impl Default for DetectionCriteria {
             structure_damping_sigma: std::f64::consts::LN_2,
             // Fitted by `spanlab detection-set datasets/tmd-detection.toml --calibrate` on
             // the development draw (seed 1, 2000 records).
-            calibration_slope: 0.523,
-            calibration_offset: 0.489,
+            calibration_slope: 0.524,
+            calibration_offset: 0.421,
             tuning_tolerance: 0.05,
             damping_band: (0.6, 1.4),
             interval_draws: 200,
@@ -129,6 +160,16 @@ impl Default for DetectionCriteria {
             psd_ignored_below_mac: 0.5,
             comb_ratio: 1.25,
             comb_mac: 0.9,
+            merged_band_ratio: 1.3,
+            merged_min_lines: 8,
+            merged_min_cells: 2.0,
+            merged_structure_ratio: 1.1,
+            merged_mass_ratio_range: (0.003, 0.15),
+            merged_tuning_range: (0.8, 1.2),
+            merged_damping_over_optimal_range: (0.2, 2.0),
+            merged_min_mac: 0.8,
+            merged_llr_scale: 0.5,
+            merged_llr_limit: 6.0,
         }
     }
 }
@@ -240,6 +281,9 @@ pub struct TmdDecision {
     pub damping_over_optimal: Option<Estimate>,
     /// Structural damping used in the inversion.
     pub structure_damping_ratio: Option<f64>,
+    /// The merged-pair spectrum test of the lone (most damped) mode, on a stationary
+    /// record ([`crate::merged_pair`]); None when it did not run.
+    pub merged_pair: Option<MergedPairFit>,
     /// The tests.
     pub evidence: Vec<Evidence>,
 }
@@ -645,6 +689,7 @@ impl TmdDecision {
             tuning_ratio: None,
             damping_over_optimal: None,
             structure_damping_ratio: None,
+            merged_pair: None,
             evidence,
         }
     }
@@ -860,7 +905,41 @@ fn detect_on_modes(
             .total_cmp(&b.damping_ratio.unwrap_or(0.0))
     });
     let lone_damping_llr = lone.map(|m| c.damping_llr(m.damping_ratio.unwrap_or(0.0)));
-    let lone_llr = lone_damping_llr.map(|l| l.min(0.0) - c.single_mode_penalty);
+    // The lone mode's spectrum: one mode, or a pair merged into one peak? Not fitted when
+    // the likeliest pair wins whatever it says.
+    let lone_best =
+        lone_damping_llr.map(|l| l.min(0.0) - c.single_mode_penalty + c.merged_llr_limit);
+    let pair_wins_anyway = best
+        .as_ref()
+        .is_some_and(|b| lone_best.is_none_or(|l| b.llr >= l));
+    let merged = lone
+        .filter(|_| modal.excitation == Excitation::Ambient && !pair_wins_anyway)
+        .and_then(|m| {
+            let k = usable.iter().position(|u| std::ptr::eq(u, m))?;
+            let lo = k.checked_sub(1).map_or(modal.band_hz.0, |j| {
+                (usable[j].frequency_hz * m.frequency_hz).sqrt()
+            });
+            let hi = usable.get(k + 1).map_or(modal.band_hz.1, |u| {
+                (u.frequency_hz * m.frequency_hz).sqrt()
+            });
+            fit_merged_pair(
+                &modal.spectrum,
+                m.frequency_hz,
+                m.damping_ratio.unwrap_or(0.01),
+                (lo.max(modal.band_hz.0), hi.min(modal.band_hz.1)),
+                stations,
+                c,
+            )
+        });
+    let merged_llr = merged.map(|f| {
+        if f.mac.is_some_and(|m| m < c.merged_min_mac) {
+            0.0
+        } else {
+            (c.merged_llr_scale * f.statistic).clamp(0.0, c.merged_llr_limit)
+        }
+    });
+    let lone_llr =
+        lone_damping_llr.map(|l| l.min(0.0) - c.single_mode_penalty + merged_llr.unwrap_or(0.0));
     let modes_says = format!(
         "{} modes: {}",
         usable.len(),
@@ -892,6 +971,7 @@ fn detect_on_modes(
                 verdict: Verdict::NoTmd,
                 reason: "no identified mode near the prior's f0 and no pair straddling it".into(),
                 log_likelihood_ratio: -c.single_mode_penalty,
+                merged_pair: merged,
                 ..TmdDecision::undecided(String::new(), evidence)
             };
         };
@@ -899,13 +979,67 @@ fn detect_on_modes(
         let damped = lone_damping_llr.is_some_and(|l| l > 0.0);
         evidence.push(Evidence {
             test: "single-mode",
-            llr,
+            llr: llr - merged_llr.unwrap_or(0.0),
             says: format!(
                 "no pair; the most damped mode, {:.2} Hz at {:.2} %, read as a merged pair",
                 m.frequency_hz,
                 100.0 * m.damping_ratio.unwrap_or(0.0)
             ),
         });
+        if let (Some(f), Some(t)) = (merged, merged_llr) {
+            evidence.push(Evidence {
+                test: "merged-pair",
+                llr: t,
+                says: format!(
+                    "its spectrum over {} lines (Gamma shape {:.1}): a merged pair (f_s {:.2} Hz, \
+                     f_t {:.2} Hz, μ {:.4}, ξ_t {:.1} %) fits better than one mode ({:.2} Hz, \
+                     {:.2} %) by {:.1} in log-likelihood less the Schwarz penalty{}",
+                    f.lines,
+                    f.degrees,
+                    f.sys.f_structure_hz,
+                    f.sys.f_tmd_hz,
+                    f.sys.mass_ratio,
+                    100.0 * f.sys.tmd_damping_ratio,
+                    f.single_hz,
+                    100.0 * f.single_damping,
+                    f.statistic,
+                    match f.mac {
+                        Some(mac) if mac < c.merged_min_mac => format!(
+                            "; ignored: the shapes at the pair's modes differ (MAC {mac:.2})"
+                        ),
+                        Some(mac) => format!("; one shape at its modes (MAC {mac:.3})"),
+                        None => String::new(),
+                    }
+                ),
+            });
+            let p = c.probability(llr);
+            if p >= 0.5
+                && let Some(poles) = f.sys.poles()
+            {
+                // The intervals are drawn about the fitted pair's modes with the lone mode's
+                // spreads.
+                let pseudo = |f_hz: f64, xi: f64| Mode {
+                    frequency_hz: f_hz,
+                    damping_ratio: Some(xi),
+                    ..m.clone()
+                };
+                let (lo_m, hi_m) = (
+                    pseudo(poles.f_low_hz, poles.xi_low),
+                    pseudo(poles.f_high_hz, poles.xi_high),
+                );
+                let reason = format!(
+                    "no identified pair makes a TMD; the spectrum about the mode at {:.2} Hz fits a pair \
+                     {:.2} / {:.2} Hz (merged, or one branch unresolved), which",
+                    m.frequency_hz, poles.f_low_hz, poles.f_high_hz
+                );
+                return TmdDecision {
+                    pair_hz: Some((poles.f_low_hz, poles.f_high_hz)),
+                    mac: f.mac,
+                    merged_pair: merged,
+                    ..tmd_found(f.sys, (&lo_m, &hi_m), p, llr, reason, evidence, prior, c)
+                };
+            }
+        }
         return TmdDecision {
             present: false,
             probability: c.probability(llr),
@@ -927,6 +1061,7 @@ fn detect_on_modes(
             pair_hz: best
                 .as_ref()
                 .map(|b| (usable[b.low].frequency_hz, usable[b.high].frequency_hz)),
+            merged_pair: merged,
             ..TmdDecision::undecided(String::new(), evidence)
         };
     }
@@ -948,10 +1083,35 @@ fn detect_on_modes(
             log_likelihood_ratio: b.llr,
             pair_hz,
             mac: b.mac,
+            merged_pair: merged,
             ..TmdDecision::undecided(String::new(), evidence)
         };
     }
-    let s = b.sys;
+    let reason = format!(
+        "pair {:.2} / {:.2} Hz",
+        lo_m.frequency_hz, hi_m.frequency_hz
+    );
+    TmdDecision {
+        pair_hz,
+        mac: b.mac,
+        merged_pair: merged,
+        ..tmd_found(b.sys, (lo_m, hi_m), p, b.llr, reason, evidence, prior, c)
+    }
+}
+
+/// The decision "TMD present" for the fitted structure + TMD `s`, its 90 % intervals drawn
+/// about the two modes `(lo_m, hi_m)`; `reason` names where the pair came from.
+#[allow(clippy::too_many_arguments)]
+fn tmd_found(
+    s: TwoDof,
+    (lo_m, hi_m): (&Mode, &Mode),
+    probability: f64,
+    llr: f64,
+    reason: String,
+    evidence: Vec<Evidence>,
+    prior: Option<F0Prior>,
+    c: &DetectionCriteria,
+) -> TmdDecision {
     let iv = intervals(lo_m, hi_m, s.structure_damping_ratio, prior, c);
     let q = s.tuning_ratio();
     let d = s.damping_over_optimal();
@@ -968,13 +1128,11 @@ fn detect_on_modes(
     };
     let (f_opt, xi_opt) = den_hartog(s.mass_ratio);
     TmdDecision {
-        present,
-        probability: p,
+        present: true,
+        probability,
         verdict,
         reason: format!(
-            "pair {:.2} / {:.2} Hz inverts to f_s {:.2} Hz and a TMD at {:.2} Hz (f_opt {:.2} Hz), μ {:.3}, ξ_t {:.1} % (ξ_opt {:.1} %)",
-            lo_m.frequency_hz,
-            hi_m.frequency_hz,
+            "{reason} inverts to f_s {:.2} Hz and a TMD at {:.2} Hz (f_opt {:.2} Hz), μ {:.3}, ξ_t {:.1} % (ξ_opt {:.1} %)",
             s.f_structure_hz,
             s.f_tmd_hz,
             f_opt * s.f_structure_hz,
@@ -982,9 +1140,7 @@ fn detect_on_modes(
             100.0 * s.tmd_damping_ratio,
             100.0 * xi_opt
         ),
-        log_likelihood_ratio: b.llr,
-        pair_hz,
-        mac: b.mac,
+        log_likelihood_ratio: llr,
         f_structure_hz: Some(estimate(s.f_structure_hz, iv[0])),
         f_tmd_hz: Some(estimate(s.f_tmd_hz, iv[1])),
         modal_mass_ratio: Some(estimate(s.mass_ratio, iv[2])),
@@ -992,6 +1148,6 @@ fn detect_on_modes(
         tuning_ratio: Some(estimate(q, iv[4])),
         damping_over_optimal: Some(estimate(d, iv[5])),
         structure_damping_ratio: Some(s.structure_damping_ratio),
-        evidence,
+        ..TmdDecision::undecided(String::new(), evidence)
     }
 }

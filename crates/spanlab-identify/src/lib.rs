@@ -27,6 +27,7 @@ mod analysis;
 pub mod blind;
 mod detect;
 pub mod features;
+pub mod merged_pair;
 pub mod record_features;
 mod trace;
 pub mod two_dof;

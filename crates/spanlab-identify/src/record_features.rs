@@ -16,13 +16,13 @@ use crate::analysis::ChannelAnalysis;
 use crate::blind::{Estimate, F0Prior, TmdDecision, Verdict};
 
 /// The schema of the record-level table (in the Parquet metadata key `spanlab.schema`).
-pub const RECORD_SCHEMA: &str = "spanlab.record-features/2";
+pub const RECORD_SCHEMA: &str = "spanlab.record-features/3";
 
 /// Modes reported per record (ascending in frequency from the lowest in the band).
 pub const MODES_PER_RECORD: usize = 4;
 
 /// The tests of the blind decision that get an `llr_<test>` column, in order.
-pub const EVIDENCE_TESTS: [&str; 9] = [
+pub const EVIDENCE_TESTS: [&str; 10] = [
     "shape",
     "design",
     "damping",
@@ -31,6 +31,7 @@ pub const EVIDENCE_TESTS: [&str; 9] = [
     "prior",
     "psd-split",
     "single-mode",
+    "merged-pair",
     "modes",
 ];
 
@@ -471,6 +472,19 @@ impl RecordFeatures {
                 Cell::Num((!llr.is_empty()).then(|| llr.iter().sum())),
             ));
         }
+        let merged = d.merged_pair;
+        c.push((
+            "merged_pair_statistic".into(),
+            Cell::Num(merged.map(|m| m.statistic)),
+        ));
+        c.push((
+            "merged_pair_mac".into(),
+            Cell::Num(merged.and_then(|m| m.mac)),
+        ));
+        c.push((
+            "merged_pair_mass_ratio".into(),
+            Cell::Num(merged.map(|m| m.sys.mass_ratio)),
+        ));
         c.push(("tmd_probability".into(), Cell::Num(Some(d.probability))));
         c.push(("tmd_detected".into(), Cell::Flag(Some(d.present))));
         c.push((

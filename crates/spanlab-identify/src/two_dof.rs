@@ -200,6 +200,12 @@ pub fn invert_pair(p: &PairPoles, xi_s: f64) -> Option<TwoDof> {
 /// the two-DOF system at `f_hz`: the spectrum shape a pair shows at the structure's
 /// stations, with its anti-resonance at f_t.
 pub fn structure_accelerance(sys: &TwoDof, f_hz: f64) -> f64 {
+    structure_accelerance_complex(sys, f_hz).norm()
+}
+
+/// The structure's complex accelerance under a force on it, ẍ_s/F·M (dimensionless: 1 far
+/// above the pair), at `f_hz`.
+pub fn structure_accelerance_complex(sys: &TwoDof, f_hz: f64) -> nalgebra::Complex<f64> {
     use nalgebra::Complex;
     let w = 2.0 * PI * f_hz;
     let s = Complex::new(0.0, w);
@@ -212,7 +218,7 @@ pub fn structure_accelerance(sys: &TwoDof, f_hz: f64) -> f64 {
     let tmd = s * s + s * (2.0 * xt * wt) + wt * wt;
     let coupling = s * (2.0 * xt * wt) + wt * wt;
     let den = (s * s + s * (2.0 * xs * ws) + ws * ws) * tmd + coupling * s * s * mu;
-    (s * s * tmd / den).norm()
+    s * s * tmd / den
 }
 
 /// The acceleration PSD the pair `sys` predicts at the structure under a white force,

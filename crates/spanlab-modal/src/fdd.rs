@@ -67,6 +67,11 @@ pub struct SingularSpectrum {
     pub resolution_hz: f64,
     /// Lines per resolution cell (the FFT's zero-padding factor).
     pub padding: usize,
+    /// Welch segments averaged.
+    pub segments: usize,
+    /// Their effective number ([`spanlab_signal::CrossSpectra::effective_segments`]): a
+    /// line of s₁ is about Gamma-distributed with shape this (times the overlap's gain).
+    pub effective_segments: f64,
 }
 
 /// The segments are zero-padded to this many times their length: the lines interpolate the
@@ -225,6 +230,8 @@ pub fn singular_spectrum(
         nperseg,
         resolution_hz: fs_hz / nperseg as f64,
         padding,
+        segments: csd.segments,
+        effective_segments: csd.effective_segments,
     })
 }
 

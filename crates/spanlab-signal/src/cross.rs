@@ -17,6 +17,13 @@ pub struct CrossSpectra {
     pub channels: usize,
     /// `values[(k * l + a) * l + b]` = G_ab(f_k) in units²/Hz (one-sided; Hermitian in a, b).
     pub values: Vec<Complex64>,
+    /// Segments averaged.
+    pub segments: usize,
+    /// The segments' effective number, (Σ E)² / Σ E² over their windowed energies E (all
+    /// channels): the segments when the record is stationary, fewer when a few carry the
+    /// energy (a hammer blow's decay). The averaged spectrum's lines are then about
+    /// Gamma-distributed with this many degrees of freedom over two.
+    pub effective_segments: f64,
 }
 
 impl CrossSpectra {
@@ -98,20 +105,23 @@ pub fn cross_spectral_matrix_thinned(
     }
     let count = starts.len();
     let per_group = count.div_ceil(4 * rayon::current_num_threads()).max(1);
-    let mut acc = starts
+    let (mut acc, energies) = starts
         .par_chunks(per_group)
         .map(|group| {
             let mut input = fft.make_input_vec();
             let mut scratch = fft.make_scratch_vec();
             let mut spectra: Vec<Vec<Complex64>> = vec![fft.make_output_vec(); l];
             let mut acc = vec![Complex64::new(0.0, 0.0); bins * l * l];
+            let mut energies = Vec::with_capacity(group.len());
             for &s in group {
+                let mut energy = 0.0;
                 for (a, c) in channels.iter().enumerate() {
                     let seg = &c[s..s + nperseg];
                     let (m, b, mid) = cfg.detrend.line(seg);
                     for (i, ((inp, x), wv)) in input.iter_mut().zip(seg).zip(&w).enumerate() {
                         *inp = (x - m - b * (i as f64 - mid)) * wv;
                     }
+                    energy += input[..nperseg].iter().map(|v| v * v).sum::<f64>();
                     input[nperseg..].iter_mut().for_each(|v| *v = 0.0);
                     // Buffers come from the plan: lengths match, so this cannot fail.
                     let _ = fft.process_with_scratch(&mut input, &mut spectra[a], &mut scratch);
@@ -124,14 +134,24 @@ pub fn cross_spectral_matrix_thinned(
                         }
                     }
                 }
+                energies.push(energy);
             }
-            acc
+            (acc, energies)
         })
-        .reduce_with(|mut x, y| {
+        .reduce_with(|(mut x, mut ex), (y, ey)| {
             x.iter_mut().zip(y).for_each(|(a, b)| *a += b);
-            x
+            ex.extend(ey);
+            (x, ex)
         })
-        .unwrap_or_else(|| vec![Complex64::new(0.0, 0.0); bins * l * l]);
+        .unwrap_or_else(|| (vec![Complex64::new(0.0, 0.0); bins * l * l], Vec::new()));
+    let (sum, sum_sq) = energies
+        .iter()
+        .fold((0.0, 0.0), |(s, q), e| (s + e, q + e * e));
+    let effective_segments = if sum_sq > 0.0 {
+        sum * sum / sum_sq
+    } else {
+        count as f64
+    };
     for chunk in acc.chunks_mut(l * l) {
         for a in 0..l {
             for b in 0..a {
@@ -149,5 +169,7 @@ pub fn cross_spectral_matrix_thinned(
         freqs_hz: (0..bins).map(|k| k as f64 * fs_hz / nfft as f64).collect(),
         channels: l,
         values: acc,
+        segments: count,
+        effective_segments,
     })
 }

@@ -366,6 +366,34 @@ fn cross_spectra_hold_each_welch_psd_on_the_diagonal_and_scale_exactly() {
 }
 
 #[test]
+fn the_effective_segment_count_is_the_count_when_stationary_and_one_for_a_lone_burst() {
+    use spanlab_signal::cross_spectral_matrix;
+    let fs = 128.0;
+    let cfg = WelchConfig {
+        nperseg: 256,
+        ..WelchConfig::default()
+    };
+    // 4096 samples in half-overlapping 256-sample segments: (4096 − 256)/128 + 1 = 31.
+    let x = signal(4096, fs);
+    let g = cross_spectral_matrix(&[&x], fs, &cfg).expect("csd");
+    assert_eq!(g.segments, 31);
+    assert!(g.effective_segments > 0.9 * 31.0 && g.effective_segments <= 31.0 + 1e-9);
+    // One 64-sample burst at the middle of segment 10 (its window's peak), silence elsewhere:
+    // the segments 9 and 11 see its edges through their windows' tails, so the count is
+    // (Σ E)² / Σ E² of three energies, the middle one dominant.
+    let mut burst = vec![0.0; 4096];
+    for (k, v) in burst[10 * 128 + 96..10 * 128 + 160].iter_mut().enumerate() {
+        *v = (2.0 * PI * 9.0 * k as f64 / fs).sin();
+    }
+    let g = cross_spectral_matrix(&[&burst], fs, &cfg).expect("csd");
+    assert!(
+        g.effective_segments >= 1.0 && g.effective_segments < 1.2,
+        "{}",
+        g.effective_segments
+    );
+}
+
+#[test]
 fn noise_streams_are_a_stable_hash_of_record_and_channel() {
     use spanlab_signal::noise_stream;
     // FNV-1a 64 of "case-000001\0L1", computed independently (Python).

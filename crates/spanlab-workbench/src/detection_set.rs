@@ -16,7 +16,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use spanlab_identify::{Verdict, den_hartog, logistic};
+use spanlab_identify::{Evidence, Verdict, den_hartog, logistic};
 use spanlab_model::{
     Ambient, Impulse, Labels, ModalMode, Scenario, Station, Structure, StructureKind, Tmd,
 };
@@ -185,6 +185,8 @@ pub struct Outcome {
     pub mass_ratio: Option<f64>,
     /// The truth.
     pub truth: Option<TmdTruth>,
+    /// The decision's tests and what each said.
+    pub evidence: Vec<Evidence>,
 }
 
 fn uniform(rng: &mut ChaCha8Rng, [lo, hi]: [f64; 2]) -> f64 {
@@ -608,6 +610,7 @@ pub fn decide_case(cfg: &WorkspaceConfig, case: &Case) -> Result<Outcome> {
         f_tmd_hz: d.f_tmd_hz.map(|e| e.value),
         mass_ratio: d.modal_mass_ratio.map(|e| e.value),
         truth: case.truth,
+        evidence: d.evidence,
     })
 }
 

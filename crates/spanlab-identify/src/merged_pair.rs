@@ -1,0 +1,557 @@
+//! A lone mode read as a TMD pair merged into one peak, by the shape of its spectrum.
+//!
+//! A light TMD tuned and damped near Den Hartog's optimum turns its mode into two heavily
+//! damped modes whose peaks merge into a plateau; system identification then finds one
+//! damped mode, or none of the two. The spectrum still tells them apart: a single mode's
+//! acceleration PSD is c·ω⁴/((ω_n² − ω²)² + (2ξω_nω)²) about its peak, a merged pair's is
+//! the two-DOF structure's |A(ω)|² ([`crate::two_dof::structure_accelerance`]), flat-topped
+//! with steeper flanks. Both are fitted, over the first singular value's lines within
+//! `merged_band_ratio` of the mode, with a linear background (other modes' flanks, the
+//! noise) and the level profiled out.
+//!
+//! The fit is by Whittle's likelihood: a Welch average of K segments makes every line
+//! Gamma-distributed, shape K, about the true spectrum, so −ln L = K Σ (P̂/P + ln P) + const.
+//! K is the segments' effective number ([`spanlab_modal::SingularSpectrum::effective_segments`]):
+//! a hammer blow's decay fills few segments and weighs as few. The test statistic is the
+//! log-likelihood gain of the pair over the single mode, less the Schwarz penalty of the
+//! pair's three further parameters (1.5 ln n over n lines).
+//!
+//! The pair is held inside the ranges TMDs are built in (μ, f_t/f_opt, ξ_t/ξ_opt), its
+//! structure within `merged_structure_ratio` of the peak; and with two or more stations the
+//! first singular vectors at the fitted pair's two modes must share one shape (MAC ≥
+//! `merged_min_mac`): two natural modes of different shape inside the band are not a
+//! merged pair.
+
+use argmin::core::{CostFunction, Error, Executor, State};
+use argmin::solver::neldermead::NelderMead;
+use nalgebra::{Complex, Matrix4, Vector4};
+use serde::Serialize;
+use spanlab_modal::{SingularSpectrum, mac};
+
+use crate::blind::DetectionCriteria;
+use crate::two_dof::{TwoDof, den_hartog, structure_accelerance_complex};
+
+/// The two fits of a lone mode's spectrum and what they say.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MergedPairFit {
+    /// ln L(pair) − ln L(single mode) less the Schwarz penalty of the pair's 3 further
+    /// parameters.
+    pub statistic: f64,
+    /// The fitted structure + TMD.
+    pub sys: TwoDof,
+    /// The fitted single mode's frequency, Hz.
+    pub single_hz: f64,
+    /// The fitted single mode's damping ratio.
+    pub single_damping: f64,
+    /// Lines fitted (one per resolution cell).
+    pub lines: usize,
+    /// Gamma shape of a line (the segments' effective number times the overlap's gain).
+    pub degrees: f64,
+    /// MAC of the first singular vectors at the fitted pair's two modes (None: one station).
+    pub mac: Option<f64>,
+}
+
+/// Variance gain of Hann windows overlapping by half: 1/(1 + 2ρ²), ρ = 0.167 the
+/// correlation of neighbouring segments' periodograms (Welch 1967).
+const HANN_HALF_OVERLAP_GAIN: f64 = 0.947;
+
+/// The lines one mode's test fits: one per resolution cell, in `band_hz`, positive.
+struct Lines {
+    f_hz: Vec<f64>,
+    p: Vec<f64>,
+    /// (f − f_mode) / f_mode, the background's slope regressor.
+    x: Vec<f64>,
+    degrees: f64,
+}
+
+/// The response's complex accelerance at the lines, a model's shape: the profile fits
+/// P = a|H|² + b Re H + c₀ + c₁x. The Re H term is the mode's interference with the other
+/// modes' quasi-static response at the stations (|aH + r|² = a²|H|² + 2ar Re H + r²), which
+/// makes a lone mode's peak lean to one side (a Fano shape); without it, a natural mode
+/// with an antiresonance beside it would read as a merged pair.
+struct Shape {
+    power: Vec<f64>,
+    real: Vec<f64>,
+}
+
+impl Shape {
+    fn of(h: impl Iterator<Item = Complex<f64>>) -> Self {
+        let (power, real) = h.map(|h| (h.norm_sqr(), h.re)).unzip();
+        Self { power, real }
+    }
+}
+
+/// Iterations of the profile's reweighted least squares.
+const PROFILE_ITERATIONS: usize = 4;
+
+/// Maximum of the profiled Whittle likelihood over the linear coefficients of P = a|H|² +
+/// b Re H + c₀ + c₁x, by Fisher scoring (reweighted least squares, weights 1/P²): the
+/// smaller negative log-likelihood K Σ (P̂/P + ln P) of the last two iterations, or None
+/// when no iteration gives a positive spectrum with a > 0.
+fn profiled_nll(lines: &Lines, shape: &Shape) -> Option<f64> {
+    let n = lines.p.len();
+    // Start from the data smoothed over three lines (weights from raw lines would chase
+    // their scatter).
+    let mut model: Vec<f64> = (0..n)
+        .map(|k| {
+            let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
+            (lines.p[a] + lines.p[k] + lines.p[b]) / 3.0
+        })
+        .collect();
+    let mut best: Option<f64> = None;
+    for iteration in 0..PROFILE_ITERATIONS {
+        // The likelihood (a logarithm a line) is taken at the last two iterations only.
+        let scored = iteration + 2 >= PROFILE_ITERATIONS;
+        let mut ata = Matrix4::<f64>::zeros();
+        let mut atb = Vector4::<f64>::zeros();
+        let rows = || (0..n).map(|k| Vector4::new(shape.power[k], shape.real[k], 1.0, lines.x[k]));
+        // The normal equations' upper triangle, mirrored after.
+        for ((row, m), p) in rows().zip(&model).zip(&lines.p) {
+            let w = 1.0 / (m * m);
+            for i in 0..4 {
+                let wi = w * row[i];
+                for j in i..4 {
+                    ata[(i, j)] += wi * row[j];
+                }
+                atb[i] += wi * p;
+            }
+        }
+        for i in 1..4 {
+            for j in 0..i {
+                ata[(i, j)] = ata[(j, i)];
+            }
+        }
+        let Some(beta) = ata.lu().solve(&atb) else {
+            break;
+        };
+        if beta[0].is_nan() || beta[0] <= 0.0 {
+            break;
+        }
+        let mut nll = 0.0;
+        for ((row, m), p) in rows().zip(model.iter_mut()).zip(&lines.p) {
+            let v = row.dot(&beta);
+            if v.is_nan() || v <= 0.0 {
+                return best;
+            }
+            *m = v;
+            if scored {
+                nll += p / v + v.ln();
+            }
+        }
+        if !scored {
+            continue;
+        }
+        let nll = lines.degrees * nll;
+        if best.is_some_and(|b| nll >= b - 1e-9 * b.abs()) {
+            return best.map(|b| b.min(nll));
+        }
+        best = Some(nll);
+    }
+    best
+}
+
+/// A parameter held in (lo, hi) through a logistic map of an unbounded one.
+#[derive(Clone, Copy)]
+struct Bounded {
+    lo: f64,
+    hi: f64,
+}
+
+impl Bounded {
+    fn value(self, u: f64) -> f64 {
+        self.lo + (self.hi - self.lo) / (1.0 + (-u).exp())
+    }
+    fn unbounded(self, v: f64) -> f64 {
+        let t = ((v - self.lo) / (self.hi - self.lo)).clamp(1e-6, 1.0 - 1e-6);
+        (t / (1.0 - t)).ln()
+    }
+}
+
+/// The single mode: (f_n Hz, ln ξ).
+struct Single<'a> {
+    lines: &'a Lines,
+    bounds: [Bounded; 2],
+}
+
+impl Single<'_> {
+    fn mode(&self, u: &[f64]) -> (f64, f64) {
+        (self.bounds[0].value(u[0]), self.bounds[1].value(u[1]).exp())
+    }
+}
+
+impl CostFunction for Single<'_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+    fn cost(&self, u: &Self::Param) -> Result<f64, Error> {
+        let (f_n, xi) = self.mode(u);
+        // −ω²/(ω_n² − ω² + 2iξω_nω), the two-DOF accelerance's limit as μ → 0, in Hz (the
+        // scale is the level's).
+        let h = self.lines.f_hz.iter().map(|&f| {
+            Complex::new(-f * f, 0.0) / Complex::new(f_n * f_n - f * f, 2.0 * xi * f_n * f)
+        });
+        Ok(profiled_nll(self.lines, &Shape::of(h)).unwrap_or(f64::INFINITY))
+    }
+}
+
+/// The merged pair: (f_s Hz, ln ξ_s, ln μ, f_t/f_opt, ξ_t/ξ_opt).
+struct Pair<'a> {
+    lines: &'a Lines,
+    bounds: [Bounded; 5],
+}
+
+impl Pair<'_> {
+    fn system(&self, u: &[f64]) -> TwoDof {
+        let v: Vec<f64> = self
+            .bounds
+            .iter()
+            .zip(u)
+            .map(|(b, u)| b.value(*u))
+            .collect();
+        let mu = v[2].exp();
+        let (f_opt, xi_opt) = den_hartog(mu);
+        TwoDof {
+            f_structure_hz: v[0],
+            structure_damping_ratio: v[1].exp(),
+            f_tmd_hz: v[3] * f_opt * v[0],
+            tmd_damping_ratio: v[4] * xi_opt,
+            mass_ratio: mu,
+        }
+    }
+}
+
+impl CostFunction for Pair<'_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+    fn cost(&self, u: &Self::Param) -> Result<f64, Error> {
+        let sys = self.system(u);
+        let h = self
+            .lines
+            .f_hz
+            .iter()
+            .map(|&f| structure_accelerance_complex(&sys, f));
+        Ok(profiled_nll(self.lines, &Shape::of(h)).unwrap_or(f64::INFINITY))
+    }
+}
+
+/// The single mode's frequency stays within this ratio of the identified mode's…
+const SINGLE_FREQUENCY_RATIO: f64 = 1.05;
+/// …and its damping ratio in this range.
+const SINGLE_DAMPING_RANGE: (f64, f64) = (1e-4, 0.3);
+
+/// The pair's start grid: f_s over the peak's frequency…
+const PAIR_GRID_STRUCTURE: [f64; 3] = [0.93, 1.0, 1.07];
+/// …μ…
+const PAIR_GRID_MASS_RATIO: [f64; 6] = [0.004, 0.008, 0.016, 0.032, 0.064, 0.12];
+/// …f_t / f_opt…
+const PAIR_GRID_TUNING: [f64; 5] = [0.88, 0.94, 1.0, 1.06, 1.12];
+/// …and ξ_t / ξ_opt.
+const PAIR_GRID_DAMPING: [f64; 3] = [0.4, 0.8, 1.5];
+/// Nelder–Mead runs from the grid's best points.
+const PAIR_STARTS: usize = 4;
+
+/// Nelder–Mead stops when its simplex's costs (negative log-likelihoods) spread by less than
+/// this: the statistic is used to about 0.1.
+const NM_COST_TOLERANCE: f64 = 1e-3;
+
+/// Nelder–Mead from `start` (unbounded coordinates), steps of `step` along each axis: the
+/// best point and its cost.
+fn minimise<C>(cost: C, start: &[f64], step: f64, iters: u64) -> Option<(Vec<f64>, f64)>
+where
+    C: CostFunction<Param = Vec<f64>, Output = f64>,
+{
+    let mut simplex = vec![start.to_vec()];
+    for k in 0..start.len() {
+        let mut v = start.to_vec();
+        v[k] += step;
+        simplex.push(v);
+    }
+    let solver = NelderMead::new(simplex)
+        .with_sd_tolerance(NM_COST_TOLERANCE)
+        .ok()?;
+    let res = Executor::new(cost, solver)
+        .configure(|s| s.max_iters(iters))
+        .run()
+        .ok()?;
+    let state = res.state();
+    let best = state.get_best_param()?.clone();
+    let c = state.get_best_cost();
+    c.is_finite().then_some((best, c))
+}
+
+/// Fits a single mode and a merged pair to the first singular value of `s` within
+/// `c.merged_band_ratio` of `f_mode_hz` (and inside `band_hz`, which excludes the other
+/// identified modes), starting the single mode at damping `xi_mode`. None when the band holds
+/// fewer than `c.merged_min_lines` lines, when the single mode's half-power band spans fewer
+/// than `c.merged_min_cells` resolution cells, or when a fit fails.
+pub fn fit_merged_pair(
+    s: &SingularSpectrum,
+    f_mode_hz: f64,
+    xi_mode: f64,
+    band_hz: (f64, f64),
+    stations: usize,
+    c: &DetectionCriteria,
+) -> Option<MergedPairFit> {
+    let s1 = s.values.first()?;
+    let lo = band_hz.0.max(f_mode_hz / c.merged_band_ratio);
+    let hi = band_hz.1.min(f_mode_hz * c.merged_band_ratio);
+    let step = s.padding.max(1);
+    let mut lines = Lines {
+        f_hz: Vec::new(),
+        p: Vec::new(),
+        x: Vec::new(),
+        degrees: (s.effective_segments
+            * if s.segments > 1 {
+                HANN_HALF_OVERLAP_GAIN
+            } else {
+                1.0
+            })
+        .max(1.0),
+    };
+    for k in (0..s.freqs_hz.len()).step_by(step) {
+        let f = s.freqs_hz[k];
+        if f >= lo && f <= hi && s1[k] > 0.0 {
+            lines.f_hz.push(f);
+            lines.p.push(s1[k]);
+            lines.x.push((f - f_mode_hz) / f_mode_hz);
+        }
+    }
+    let n = lines.p.len();
+    if n < c.merged_min_lines {
+        return None;
+    }
+    let single = Single {
+        lines: &lines,
+        bounds: [
+            Bounded {
+                lo: lo.max(f_mode_hz / SINGLE_FREQUENCY_RATIO),
+                hi: hi.min(f_mode_hz * SINGLE_FREQUENCY_RATIO),
+            },
+            Bounded {
+                lo: SINGLE_DAMPING_RANGE.0.ln(),
+                hi: SINGLE_DAMPING_RANGE.1.ln(),
+            },
+        ],
+    };
+    let start = |xi: f64| {
+        vec![
+            single.bounds[0].unbounded(f_mode_hz),
+            single.bounds[1].unbounded(xi.clamp(2e-4, 0.25).ln()),
+        ]
+    };
+    let (u0, nll0) = [xi_mode, 2.0 * xi_mode, 0.5 * xi_mode]
+        .iter()
+        .filter_map(|&xi| minimise(Single { ..single }, &start(xi), 0.5, 200))
+        .min_by(|a, b| a.1.total_cmp(&b.1))?;
+    let (single_hz, single_damping) = single.mode(&u0);
+    // A peak narrower than a few resolution cells is the window's shape, not the mode's: the
+    // spectrum cannot tell one mode from a merged pair there (a merged pair is broad).
+    if 2.0 * single_damping * single_hz < c.merged_min_cells * s.resolution_hz {
+        return None;
+    }
+    let ln = |(a, b): (f64, f64)| Bounded {
+        lo: a.ln(),
+        hi: b.ln(),
+    };
+    let pair = Pair {
+        lines: &lines,
+        bounds: [
+            Bounded {
+                lo: f_mode_hz / c.merged_structure_ratio,
+                hi: f_mode_hz * c.merged_structure_ratio,
+            },
+            ln(c.structure_damping_range),
+            ln(c.merged_mass_ratio_range),
+            Bounded {
+                lo: c.merged_tuning_range.0,
+                hi: c.merged_tuning_range.1,
+            },
+            Bounded {
+                lo: c.merged_damping_over_optimal_range.0,
+                hi: c.merged_damping_over_optimal_range.1,
+            },
+        ],
+    };
+    // A coarse grid first (the identified peak may be the lower branch, the upper one or the
+    // merged plateau), then Nelder–Mead from the best few of its points.
+    let xi_s0 = xi_mode.clamp(c.structure_damping_range.0, 0.006);
+    let mut grid: Vec<(f64, Vec<f64>)> = Vec::new();
+    for fs in PAIR_GRID_STRUCTURE {
+        for mu in PAIR_GRID_MASS_RATIO {
+            for q in PAIR_GRID_TUNING {
+                for r in PAIR_GRID_DAMPING {
+                    let u: Vec<f64> = pair
+                        .bounds
+                        .iter()
+                        .zip([fs * f_mode_hz, xi_s0.ln(), f64::ln(mu), q, r])
+                        .map(|(b, v)| b.unbounded(v))
+                        .collect();
+                    if let Ok(cost) = pair.cost(&u)
+                        && cost.is_finite()
+                    {
+                        grid.push((cost, u));
+                    }
+                }
+            }
+        }
+    }
+    grid.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (u1, nll1) = grid
+        .iter()
+        .take(PAIR_STARTS)
+        .filter_map(|(_, u)| minimise(Pair { ..pair }, u, 0.3, 300))
+        .min_by(|a, b| a.1.total_cmp(&b.1))?;
+    let sys = pair.system(&u1);
+    let statistic = (nll0 - nll1) - 1.5 * (n as f64).ln();
+    let mac = (stations >= 2)
+        .then(|| {
+            let p = sys.poles()?;
+            let at = |f_hz: f64| {
+                (0..s.freqs_hz.len())
+                    .min_by(|&a, &b| {
+                        (s.freqs_hz[a] - f_hz)
+                            .abs()
+                            .total_cmp(&(s.freqs_hz[b] - f_hz).abs())
+                    })
+                    .map(|k| &s.first_vectors[k])
+            };
+            Some(mac(at(p.f_low_hz)?, at(p.f_high_hz)?))
+        })
+        .flatten();
+    Some(MergedPairFit {
+        statistic,
+        sys,
+        single_hz,
+        single_damping,
+        lines: n,
+        degrees: lines.degrees,
+        mac,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+    use rand_distr::{Distribution, Gamma};
+    use spanlab_modal::C64;
+
+    const K: f64 = 40.0;
+    const DF_HZ: f64 = 0.0625;
+
+    /// The structure's acceleration per unit force from the 2×2 equations of motion
+    /// (M, C, K of structure + TMD, solved directly), |ẍ_s|².
+    fn two_dof_power(f_hz: f64, fs: f64, xs: f64, ft: f64, xt: f64, mu: f64) -> f64 {
+        let w = 2.0 * std::f64::consts::PI * f_hz;
+        let (ws, wt) = (
+            2.0 * std::f64::consts::PI * fs,
+            2.0 * std::f64::consts::PI * ft,
+        );
+        // Unit structural mass; TMD mass μ.
+        let (k1, c1) = (ws * ws, 2.0 * xs * ws);
+        let (k2, c2) = (mu * wt * wt, 2.0 * xt * mu * wt);
+        let i = Complex::new(0.0, w);
+        let a11 = Complex::new(k1 + k2 - w * w, 0.0) + i * (c1 + c2);
+        let a12 = -(Complex::new(k2, 0.0) + i * c2);
+        let a22 = Complex::new(k2 - mu * w * w, 0.0) + i * c2;
+        let x1 = a22 / (a11 * a22 - a12 * a12);
+        (x1 * w * w).norm_sqr()
+    }
+
+    /// A spectrum of Gamma(K)-scattered lines about `truth` on a 0.0625 Hz grid, its first
+    /// singular vector `shape(f)`.
+    fn spectrum(truth: impl Fn(f64) -> f64, shape: impl Fn(f64) -> Vec<C64>) -> SingularSpectrum {
+        let mut rng = ChaCha8Rng::seed_from_u64(17);
+        let gamma = Gamma::new(K, 1.0 / K).expect("shape > 0");
+        let freqs_hz: Vec<f64> = (0..480).map(|k| k as f64 * DF_HZ).collect();
+        let s1: Vec<f64> = freqs_hz
+            .iter()
+            .map(|&f| truth(f) * gamma.sample(&mut rng))
+            .collect();
+        SingularSpectrum {
+            first_vectors: freqs_hz.iter().map(|&f| shape(f)).collect(),
+            values: vec![s1],
+            freqs_hz,
+            nperseg: 2048,
+            resolution_hz: DF_HZ,
+            padding: 1,
+            segments: 1,
+            effective_segments: K,
+        }
+    }
+
+    fn one_shape(_: f64) -> Vec<C64> {
+        vec![C64::new(1.0, 0.0), C64::new(0.6, 0.0)]
+    }
+
+    #[test]
+    fn a_den_hartog_pair_merged_into_one_peak_is_recognised_and_inverted() {
+        let (fs, mu) = (8.0, 0.02);
+        let (f_opt, xi_opt) = den_hartog(mu);
+        let ft = f_opt * fs;
+        let floor = 1e-3 * two_dof_power(fs, fs, 0.005, ft, xi_opt, mu);
+        let s = spectrum(
+            |f| two_dof_power(f, fs, 0.005, ft, xi_opt, mu) + floor,
+            one_shape,
+        );
+        let c = DetectionCriteria::default();
+        let fit = fit_merged_pair(&s, 8.0, 0.04, (1.0, 29.0), 2, &c).expect("a fit");
+        assert!(fit.statistic > 20.0, "{fit:?}");
+        assert!((fit.sys.f_tmd_hz / ft - 1.0).abs() < 0.03, "{fit:?}");
+        assert!((fit.sys.mass_ratio / mu - 1.0).abs() < 0.5, "{fit:?}");
+        assert!(fit.mac.is_some_and(|m| m > 0.99), "{fit:?}");
+        assert_eq!(fit.degrees, K);
+    }
+
+    #[test]
+    fn a_single_mode_leaning_on_another_modes_flank_is_not_a_pair() {
+        // |aH + r|² + floor: a natural mode (1.5 %) beside the quasi-static response of the
+        // others, an asymmetric peak.
+        let (fn_hz, xi) = (8.0, 0.015);
+        let truth = |f: f64| {
+            let h = Complex::new(-f * f, 0.0)
+                / Complex::new(fn_hz * fn_hz - f * f, 2.0 * xi * fn_hz * f);
+            (h + 4.0).norm_sqr() + 1.0
+        };
+        let s = spectrum(truth, one_shape);
+        let c = DetectionCriteria::default();
+        let fit = fit_merged_pair(&s, 8.0, 0.015, (1.0, 29.0), 2, &c).expect("a fit");
+        assert!(fit.statistic < 0.0, "{fit:?}");
+        assert!((fit.single_hz / fn_hz - 1.0).abs() < 0.005, "{fit:?}");
+        assert!((fit.single_damping / xi - 1.0).abs() < 0.2, "{fit:?}");
+    }
+
+    #[test]
+    fn two_natural_modes_of_different_shape_fail_the_shape_check() {
+        // Modes at 8 and 9 Hz, each with its own shape: the singular vector turns between
+        // them.
+        let sdof = |f: f64, fn_hz: f64, xi: f64| {
+            (Complex::new(-f * f, 0.0) / Complex::new(fn_hz * fn_hz - f * f, 2.0 * xi * fn_hz * f))
+                .norm_sqr()
+        };
+        let truth = |f: f64| sdof(f, 8.0, 0.02) + 0.7 * sdof(f, 9.0, 0.02) + 0.5;
+        let shape = |f: f64| {
+            if sdof(f, 8.0, 0.02) >= 0.7 * sdof(f, 9.0, 0.02) {
+                vec![C64::new(1.0, 0.0), C64::new(1.0, 0.0)]
+            } else {
+                vec![C64::new(1.0, 0.0), C64::new(-1.0, 0.0)]
+            }
+        };
+        let s = spectrum(truth, shape);
+        let c = DetectionCriteria::default();
+        let fit = fit_merged_pair(&s, 8.4, 0.03, (1.0, 29.0), 2, &c).expect("a fit");
+        assert!(fit.mac.is_some_and(|m| m < c.merged_min_mac), "{fit:?}");
+    }
+
+    #[test]
+    fn a_peak_narrower_than_the_resolution_is_not_tested() {
+        let truth = |f: f64| {
+            (Complex::new(-f * f, 0.0) / Complex::new(64.0 - f * f, 2.0 * 0.001 * 8.0 * f))
+                .norm_sqr()
+                + 1.0
+        };
+        let s = spectrum(truth, one_shape);
+        let c = DetectionCriteria::default();
+        assert!(fit_merged_pair(&s, 8.0, 0.001, (1.0, 29.0), 2, &c).is_none());
+    }
+}
