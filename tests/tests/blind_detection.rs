@@ -303,7 +303,9 @@ fn light_tuned_tmds_whose_pair_merges_are_found_on_ambient_records_by_their_spec
         "{hits} of 12 light tuned TMDs found ({by_spectrum} by the spectrum test); \
          {false_alarms} of 12 bare spans called TMDs"
     );
-    // Before the merged-pair test, 4-5 of 12 such TMDs were found (README, limits table).
+    // Without the spectrum test 6 of these 12 are found (11 with it, 5 by it); the README's
+    // limits table (seed 11) found 5 and 9 of 12 at the optimum for μ 0.005 and 0.01 before
+    // it.
     assert!(hits >= 8, "{hits} of 12 found");
     assert!(by_spectrum >= 4, "{by_spectrum} found by the spectrum test");
     assert!(

@@ -68,7 +68,8 @@ pub struct DetectionCriteria {
     /// Its spread, natural-log units.
     pub pair_damping_sigma: f64,
     /// Subtracted from a lone damped mode's evidence (it lacks the pair's support); a lone
-    /// mode's evidence is also capped at 0, so it can raise doubt but never decide.
+    /// mode's damping evidence is also capped at 0, so its damping alone can raise doubt but
+    /// never decide (its spectrum may: `merged-pair`).
     pub single_mode_penalty: f64,
     /// Spread (natural-log units) of the observed peak-amplitude ratio of a pair about the
     /// two-DOF model's, under broadband force on the structure.
@@ -151,8 +152,8 @@ impl Default for DetectionCriteria {
             structure_damping_sigma: std::f64::consts::LN_2,
             // Fitted by `spanlab detection-set datasets/tmd-detection.toml --calibrate` on
             // the development draw (seed 1, 2000 records).
-            calibration_slope: 0.524,
-            calibration_offset: 0.421,
+            calibration_slope: 0.523,
+            calibration_offset: 0.420,
             tuning_tolerance: 0.05,
             damping_band: (0.6, 1.4),
             interval_draws: 200,
@@ -242,7 +243,8 @@ impl Serialize for Estimate {
 /// One test and what it said.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Evidence {
-    /// `shape`, `design`, `damping`, `prior`, `single-mode` or `modes`.
+    /// One of [`crate::EVIDENCE_TESTS`]: `shape`, `design`, `damping`, `spectrum`,
+    /// `structure-damping`, `prior`, `psd-split`, `single-mode`, `merged-pair` or `modes`.
     pub test: &'static str,
     /// Its log-likelihood ratio (TMD over bare).
     pub llr: f64,
@@ -282,7 +284,9 @@ pub struct TmdDecision {
     /// Structural damping used in the inversion.
     pub structure_damping_ratio: Option<f64>,
     /// The merged-pair spectrum test of the lone (most damped) mode, on a stationary
-    /// record ([`crate::merged_pair`]); None when it did not run.
+    /// record ([`crate::merged_pair`]); None when it did not run or declined (see
+    /// [`crate::merged_pair::fit_merged_pair`]). With a prior, its f_s is the fit's (the
+    /// prior only chose the lone mode).
     pub merged_pair: Option<MergedPairFit>,
     /// The tests.
     pub evidence: Vec<Evidence>,
@@ -935,7 +939,9 @@ fn detect_on_modes(
         if f.mac.is_some_and(|m| m < c.merged_min_mac) {
             0.0
         } else {
-            (c.merged_llr_scale * f.statistic).clamp(0.0, c.merged_llr_limit)
+            (c.merged_llr_scale * f.statistic)
+                .min(c.merged_llr_limit)
+                .max(0.0)
         }
     });
     let lone_llr =
@@ -965,6 +971,11 @@ fn detect_on_modes(
     };
     if !pair_wins {
         let Some(m) = lone else {
+            evidence.push(Evidence {
+                test: "single-mode",
+                llr: -c.single_mode_penalty,
+                says: "no identified mode near the prior's f0".into(),
+            });
             return TmdDecision {
                 present: false,
                 probability: c.probability(-c.single_mode_penalty),
@@ -1036,7 +1047,8 @@ fn detect_on_modes(
                     pair_hz: Some((poles.f_low_hz, poles.f_high_hz)),
                     mac: f.mac,
                     merged_pair: merged,
-                    ..tmd_found(f.sys, (&lo_m, &hi_m), p, llr, reason, evidence, prior, c)
+                    // The fit's f_s, not the prior's: the intervals invert blind.
+                    ..tmd_found(f.sys, (&lo_m, &hi_m), p, llr, reason, evidence, None, c)
                 };
             }
         }

@@ -12,15 +12,17 @@
 //! The fit is by Whittle's likelihood: a Welch average of K segments makes every line
 //! Gamma-distributed, shape K, about the true spectrum, so −ln L = K Σ (P̂/P + ln P) + const.
 //! K is the segments' effective number ([`spanlab_modal::SingularSpectrum::effective_segments`]):
-//! a hammer blow's decay fills few segments and weighs as few. The test statistic is the
-//! log-likelihood gain of the pair over the single mode, less the Schwarz penalty of the
-//! pair's three further parameters (1.5 ln n over n lines).
+//! where a few segments carry the energy, they weigh as few (the detector runs the test on
+//! ambient records only, but a record decided ambient may still hold a transient). The test
+//! statistic is the log-likelihood gain of the pair over the single mode, less the Schwarz
+//! penalty of the pair's three further parameters (1.5 ln n over n lines).
 //!
-//! The pair is held inside the ranges TMDs are built in (μ, f_t/f_opt, ξ_t/ξ_opt), its
-//! structure within `merged_structure_ratio` of the peak; and with two or more stations the
-//! first singular vectors at the fitted pair's two modes must share one shape (MAC ≥
-//! `merged_min_mac`): two natural modes of different shape inside the band are not a
-//! merged pair.
+//! The pair is held inside the `merged_*` ranges of [`DetectionCriteria`] (μ, f_t/f_opt,
+//! ξ_t/ξ_opt: narrower than the pair test's design ranges), its structure within a factor
+//! `merged_structure_ratio` of the peak, and both its roots oscillating (a fitted pair with
+//! an overdamped root is no test); and with two or more stations the first singular vectors
+//! at the fitted pair's two modes must share one shape (MAC ≥ `merged_min_mac`): two
+//! natural modes of different shape inside the band are not a merged pair.
 
 use argmin::core::{CostFunction, Error, Executor, State};
 use argmin::solver::neldermead::NelderMead;
@@ -47,12 +49,18 @@ pub struct MergedPairFit {
     pub lines: usize,
     /// Gamma shape of a line (the segments' effective number times the overlap's gain).
     pub degrees: f64,
-    /// MAC of the first singular vectors at the fitted pair's two modes (None: one station).
+    /// MAC of the first singular vectors at the lines nearest the fitted pair's two modes
+    /// (None: one station). A mode outside the fitted band is read where it lies: when the
+    /// band was cut short of an identified neighbour, that neighbour may be the pair's
+    /// other branch (same shape) or a natural mode (another shape: the check fails).
     pub mac: Option<f64>,
 }
 
-/// Variance gain of Hann windows overlapping by half: 1/(1 + 2ρ²), ρ = 0.167 the
-/// correlation of neighbouring segments' periodograms (Welch 1967).
+/// Variance gain of Hann windows overlapping by half, in the limit of many segments:
+/// 1/(1 + 2ρ²), ρ = 0.167 the overlap correlation of neighbouring windows (Welch 1967).
+/// Applied to every average of more than one segment, also to a long record's display
+/// spectrum, whose at most 64 segments are spread and overlap no more (there it understates
+/// the degrees of freedom by 5 %: conservative).
 const HANN_HALF_OVERLAP_GAIN: f64 = 0.947;
 
 /// The lines one mode's test fits: one per resolution cell, in `band_hz`, positive.
@@ -81,13 +89,17 @@ impl Shape {
     }
 }
 
+/// The floor a profiled spectrum is held at, relative to the lines' mean.
+const PROFILE_FLOOR: f64 = 1e-6;
+
 /// Iterations of the profile's reweighted least squares.
 const PROFILE_ITERATIONS: usize = 4;
 
 /// Maximum of the profiled Whittle likelihood over the linear coefficients of P = a|H|² +
-/// b Re H + c₀ + c₁x, by Fisher scoring (reweighted least squares, weights 1/P²): the
-/// smaller negative log-likelihood K Σ (P̂/P + ln P) of the last two iterations, or None
-/// when no iteration gives a positive spectrum with a > 0.
+/// b Re H + c₀ + c₁x, by Fisher scoring (reweighted least squares, weights 1/P²; lines
+/// the fit drives below [`PROFILE_FLOOR`] × the mean held there): the smaller negative
+/// log-likelihood K Σ (P̂/P + ln P) of the last two iterations, or None when the normal
+/// equations are singular or the level a ≤ 0 before they are scored.
 fn profiled_nll(lines: &Lines, shape: &Shape) -> Option<f64> {
     let n = lines.p.len();
     // Start from the data smoothed over three lines (weights from raw lines would chase
@@ -98,6 +110,7 @@ fn profiled_nll(lines: &Lines, shape: &Shape) -> Option<f64> {
             (lines.p[a] + lines.p[k] + lines.p[b]) / 3.0
         })
         .collect();
+    let floor = PROFILE_FLOOR * lines.p.iter().sum::<f64>() / n.max(1) as f64;
     let mut best: Option<f64> = None;
     for iteration in 0..PROFILE_ITERATIONS {
         // The likelihood (a logarithm a line) is taken at the last two iterations only.
@@ -129,10 +142,11 @@ fn profiled_nll(lines: &Lines, shape: &Shape) -> Option<f64> {
         }
         let mut nll = 0.0;
         for ((row, m), p) in rows().zip(model.iter_mut()).zip(&lines.p) {
+            // A line the linear fit drives to or below 0 is held at a floor: its weight
+            // stays finite and the likelihood charges the misfit (P̂ / floor), so the cost
+            // surface has no holes that one model could fall into and the other not.
             let v = row.dot(&beta);
-            if v.is_nan() || v <= 0.0 {
-                return best;
-            }
+            let v = if v > floor { v } else { floor };
             *m = v;
             if scored {
                 nll += p / v + v.ln();
@@ -282,7 +296,8 @@ where
 /// `c.merged_band_ratio` of `f_mode_hz` (and inside `band_hz`, which excludes the other
 /// identified modes), starting the single mode at damping `xi_mode`. None when the band holds
 /// fewer than `c.merged_min_lines` lines, when the single mode's half-power band spans fewer
-/// than `c.merged_min_cells` resolution cells, or when a fit fails.
+/// than `c.merged_min_cells` resolution cells, when the fitted pair has an overdamped root,
+/// or when a fit fails.
 pub fn fit_merged_pair(
     s: &SingularSpectrum,
     f_mode_hz: f64,
@@ -373,7 +388,7 @@ pub fn fit_merged_pair(
     };
     // A coarse grid first (the identified peak may be the lower branch, the upper one or the
     // merged plateau), then Nelder–Mead from the best few of its points.
-    let xi_s0 = xi_mode.clamp(c.structure_damping_range.0, 0.006);
+    let xi_s0 = xi_mode.min(0.006).max(c.structure_damping_range.0);
     let mut grid: Vec<(f64, Vec<f64>)> = Vec::new();
     for fs in PAIR_GRID_STRUCTURE {
         for mu in PAIR_GRID_MASS_RATIO {
@@ -401,10 +416,12 @@ pub fn fit_merged_pair(
         .filter_map(|(_, u)| minimise(Pair { ..pair }, u, 0.3, 300))
         .min_by(|a, b| a.1.total_cmp(&b.1))?;
     let sys = pair.system(&u1);
+    // A fitted pair with an overdamped (real) root is not two modes merged into one peak.
+    let poles = sys.poles()?;
     let statistic = (nll0 - nll1) - 1.5 * (n as f64).ln();
     let mac = (stations >= 2)
         .then(|| {
-            let p = sys.poles()?;
+            let p = poles;
             let at = |f_hz: f64| {
                 (0..s.freqs_hz.len())
                     .min_by(|&a, &b| {
@@ -499,8 +516,14 @@ mod tests {
         assert!(fit.statistic > 20.0, "{fit:?}");
         assert!((fit.sys.f_tmd_hz / ft - 1.0).abs() < 0.03, "{fit:?}");
         assert!((fit.sys.mass_ratio / mu - 1.0).abs() < 0.5, "{fit:?}");
+        // One shape everywhere: this only shows that the MAC is read (the other-shape case
+        // is a test below).
         assert!(fit.mac.is_some_and(|m| m > 0.99), "{fit:?}");
         assert_eq!(fit.degrees, K);
+        // Averaged over overlapping segments, a line weighs Welch's 0.947 of a segment.
+        let overlapped = SingularSpectrum { segments: 40, ..s };
+        let fit = fit_merged_pair(&overlapped, 8.0, 0.04, (1.0, 29.0), 2, &c).expect("a fit");
+        assert!((fit.degrees - 0.947 * K).abs() < 1e-12, "{}", fit.degrees);
     }
 
     #[test]
@@ -553,5 +576,12 @@ mod tests {
         let s = spectrum(truth, one_shape);
         let c = DetectionCriteria::default();
         assert!(fit_merged_pair(&s, 8.0, 0.001, (1.0, 29.0), 2, &c).is_none());
+        // The same spectrum is fitted once the resolution rule is lifted: it is that rule
+        // which declines it.
+        let lifted = DetectionCriteria {
+            merged_min_cells: 0.0,
+            ..DetectionCriteria::default()
+        };
+        assert!(fit_merged_pair(&s, 8.0, 0.001, (1.0, 29.0), 2, &lifted).is_some());
     }
 }
