@@ -911,8 +911,9 @@ fn detect_on_modes(
     let lone_damping_llr = lone.map(|m| c.damping_llr(m.damping_ratio.unwrap_or(0.0)));
     // The lone mode's spectrum: one mode, or a pair merged into one peak? Not fitted when
     // the likeliest pair wins whatever it says.
-    let lone_best =
-        lone_damping_llr.map(|l| l.min(0.0) - c.single_mode_penalty + c.merged_llr_limit);
+    // The lone mode's evidence without its spectrum: its damping, capped at 0, less the penalty.
+    let lone_base = lone_damping_llr.map(|l| l.min(0.0) - c.single_mode_penalty);
+    let lone_best = lone_base.map(|l| l + c.merged_llr_limit);
     let pair_wins_anyway = best
         .as_ref()
         .is_some_and(|b| lone_best.is_none_or(|l| b.llr >= l));
@@ -944,8 +945,7 @@ fn detect_on_modes(
                 .max(0.0)
         }
     });
-    let lone_llr =
-        lone_damping_llr.map(|l| l.min(0.0) - c.single_mode_penalty + merged_llr.unwrap_or(0.0));
+    let lone_llr = lone_base.map(|l| l + merged_llr.unwrap_or(0.0));
     let modes_says = format!(
         "{} modes: {}",
         usable.len(),

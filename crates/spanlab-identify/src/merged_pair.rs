@@ -215,12 +215,8 @@ struct Pair<'a> {
 
 impl Pair<'_> {
     fn system(&self, u: &[f64]) -> TwoDof {
-        let v: Vec<f64> = self
-            .bounds
-            .iter()
-            .zip(u)
-            .map(|(b, u)| b.value(*u))
-            .collect();
+        // Called at every cost evaluation: no allocation.
+        let v: [f64; 5] = std::array::from_fn(|k| self.bounds[k].value(u[k]));
         let mu = v[2].exp();
         let (f_opt, xi_opt) = den_hartog(mu);
         TwoDof {
