@@ -20,7 +20,8 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod correlation;
-mod eigen;
+#[doc(hidden)]
+pub mod eigen;
 pub mod error;
 pub mod fdd;
 pub mod mac;
