@@ -53,6 +53,8 @@ pub use response::{ForceResponse, Response, StationResponse, TmdResponse};
 pub use scenario::{
     Beam, EntrySide, LoadModel, MovingMass, Roughness, Scenario, Station, TimeGrid, Tmd,
 };
-pub use solver::{InitialState, SolverKind, SolverOptions, simulate, simulate_from};
+pub use solver::{
+    InitialState, ResponseFields, SolverKind, SolverOptions, simulate, simulate_from,
+};
 pub use structure::{ModalMode, Place, Structure, StructureKind};
 pub use system::System;

@@ -5,7 +5,7 @@ use serde::Serialize;
 use crate::beam::Modes;
 use crate::channel::{Channel, ChannelKind};
 use crate::scenario::Scenario;
-use crate::solver::{SolverKind, Trajectory};
+use crate::solver::{ResponseFields, SolverKind, SolverOptions, Trajectory};
 use crate::system::System;
 
 /// Response of the beam at one station.
@@ -62,6 +62,26 @@ pub struct TmdResponse {
     pub stored_energy_j: Vec<f64>,
     /// Energy dissipated in the TMD's dashpot, ∫ c u̇_r² dτ, in joules (trapezoidal).
     pub dissipated_energy_j: Vec<f64>,
+}
+
+impl TmdResponse {
+    /// A response with no name and every series empty.
+    fn empty() -> Self {
+        Self {
+            name: String::new(),
+            position_m: None,
+            relative_displacement_m: Vec::new(),
+            relative_velocity_m_per_s: Vec::new(),
+            relative_acceleration_m_per_s2: Vec::new(),
+            total_displacement_m: Vec::new(),
+            total_velocity_m_per_s: Vec::new(),
+            total_acceleration_m_per_s2: Vec::new(),
+            contact_force_n: Vec::new(),
+            energy_flow_j: Vec::new(),
+            stored_energy_j: Vec::new(),
+            dissipated_energy_j: Vec::new(),
+        }
+    }
 }
 
 /// A point force acting on the structure (ambient, or a half-sine blow; ideal impulses are
@@ -130,9 +150,11 @@ impl Response {
     pub(crate) fn from_trajectory(
         scenario: &Scenario,
         system: &System,
-        solver: SolverKind,
+        options: &SolverOptions,
         traj: Trajectory,
     ) -> Self {
+        let solver = options.method;
+        let all = options.fields == ResponseFields::All;
         let n = system.n_dof();
         let nm = system.n_modes();
         let n_t = traj.time_s.len();
@@ -141,6 +163,8 @@ impl Response {
                 .map(|k| system.beam_field(phi, &data[k * n..k * n + nm]))
                 .collect()
         };
+        // A series the caller did not ask for is left empty.
+        let maybe = |phi: &[f64], data: &[f64]| if all { field(phi, data) } else { Vec::new() };
         let stations = scenario
             .output_stations()
             .into_iter()
@@ -153,8 +177,8 @@ impl Response {
                 StationResponse {
                     name,
                     position_m,
-                    displacement_m: field(&phi, &traj.q),
-                    velocity_m_per_s: field(&phi, &traj.qd),
+                    displacement_m: maybe(&phi, &traj.q),
+                    velocity_m_per_s: maybe(&phi, &traj.qd),
                     acceleration_m_per_s2: field(&phi, &traj.qdd),
                 }
             })
@@ -162,7 +186,7 @@ impl Response {
         let np = system.forcing.points.len();
         let mut u = vec![0.0; np];
         let mut series = vec![Vec::with_capacity(n_t); np];
-        if system.forcing.is_active() {
+        if all && system.forcing.is_active() {
             for &t in &traj.time_s {
                 system.forcing.forces_at(t, &mut u);
                 for (s, v) in series.iter_mut().zip(&u) {
@@ -192,6 +216,18 @@ impl Response {
             .enumerate()
             .map(|(j, t)| {
                 let col = |d: &[f64]| -> Vec<f64> { (0..n_t).map(|k| d[k * n + nm + j]).collect() };
+                if !all {
+                    // Only the total acceleration ü = ü_r + ẅ(x_j), what a sensor reads.
+                    let wdd = field(&t.phi, &traj.qdd);
+                    return TmdResponse {
+                        name: t.name.clone(),
+                        position_m: t.position_m,
+                        total_acceleration_m_per_s2: (0..n_t)
+                            .map(|k| traj.qdd[k * n + nm + j] + wdd[k])
+                            .collect(),
+                        ..TmdResponse::empty()
+                    };
+                }
                 let ur = col(&traj.q);
                 let urd = col(&traj.qd);
                 let urdd = col(&traj.qdd);

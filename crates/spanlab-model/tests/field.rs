@@ -3,7 +3,9 @@
 //! others in physics.rs).
 
 use spanlab_model::validation::field::{as_modal, field_beam};
-use spanlab_model::{Ambient, Impulse, ModelError, Scenario, SolverKind, SolverOptions, simulate};
+use spanlab_model::{
+    Ambient, Impulse, ModelError, ResponseFields, Scenario, SolverKind, SolverOptions, simulate,
+};
 
 #[test]
 fn with_no_mass_crossing_a_record_lasts_its_duration() {
@@ -188,4 +190,37 @@ fn bad_field_input_names_the_key_and_the_fix() {
             .expect("refused");
         assert!(e.contains("solver.method") && e.contains("default"), "{e}");
     }
+}
+
+/// A sweep's response (only the channels formed) measures exactly what the full response
+/// does, and carries none of the series it was not asked for.
+#[test]
+fn a_channels_only_response_has_the_full_responses_channels() {
+    let mut s = field_beam(true, 5.0);
+    s.ambient = Ambient {
+        psd_n2_per_hz: 1.0,
+        positions_m: vec![2.0],
+        ..Ambient::default()
+    };
+    let full = simulate(&s, &SolverOptions::default()).expect("simulate");
+    let lean = simulate(
+        &s,
+        &SolverOptions {
+            fields: ResponseFields::Channels,
+            ..SolverOptions::default()
+        },
+    )
+    .expect("simulate");
+    assert!(!full.tmds.is_empty(), "the case carries a TMD");
+    let (a, b) = (full.channels(), lean.channels());
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!(x.name, y.name);
+        assert!(!x.samples.is_empty());
+        assert_eq!(x.samples, y.samples, "{}", x.name);
+    }
+    assert!(lean.stations.iter().all(|st| st.displacement_m.is_empty()));
+    assert!(lean.tmds.iter().all(|t| t.energy_flow_j.is_empty()));
+    assert!(lean.forces.iter().all(|f| f.force_n.is_empty()));
+    assert!(!full.forces[0].force_n.is_empty());
 }

@@ -23,7 +23,7 @@ use serde_json::{Value, json};
 use spanlab_data::Record;
 use spanlab_data::table::{write_channel_features, write_record_features};
 use spanlab_identify::{FeatureRow, RecordFeatures};
-use spanlab_model::{Labels, Scenario, SolverOptions, simulate};
+use spanlab_model::{Labels, ResponseFields, Scenario, SolverOptions, simulate};
 use spanlab_signal::{SensorModel, noise_stream};
 
 use crate::analysis::{analyse, identify, identify_config};
@@ -237,7 +237,14 @@ pub fn measure(
     labels: &Labels,
     sensor: &SensorModel,
 ) -> Result<Record> {
-    let r = simulate(scenario, &SolverOptions::default())?;
+    // Only the channels are measured: the response's other series are not formed.
+    let r = simulate(
+        scenario,
+        &SolverOptions {
+            fields: ResponseFields::Channels,
+            ..SolverOptions::default()
+        },
+    )?;
     let fs_sim = 1.0 / scenario.time.dt_s;
     let description = format!(
         "model: {} ug/sqrt(Hz), {} bit over +-{} g, {} Hz",

@@ -65,6 +65,21 @@ pub struct SolverOptions {
     /// Talbot contour nodes for the `paper` solver; 0 picks 20 (more for stiff systems, up to
     /// 28, past which double precision cannot hold 1e-9).
     pub talbot_nodes: usize,
+    /// Which series the response carries (not a configuration key: a caller's choice).
+    #[serde(skip)]
+    pub fields: ResponseFields,
+}
+
+/// The series a [`Response`] carries besides the generalised coordinates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ResponseFields {
+    /// Every series: the stations' displacement, velocity and acceleration, each TMD's
+    /// relative and total motion, force and energies, the point forces.
+    #[default]
+    All,
+    /// Only what [`Response::channels`] reads: the stations' and the TMDs' total
+    /// accelerations. The other series are left empty (a sweep that only measures).
+    Channels,
 }
 
 impl Default for SolverOptions {
@@ -73,6 +88,7 @@ impl Default for SolverOptions {
             method: SolverKind::Default,
             substeps: 0,
             talbot_nodes: 0,
+            fields: ResponseFields::All,
         }
     }
 }
@@ -170,12 +186,7 @@ pub fn simulate_from(
     }
     if !scenario.crossing() && options.method == SolverKind::Default {
         forced::run(&system, dt, steps, &mut traj)?;
-        return Ok(Response::from_trajectory(
-            scenario,
-            &system,
-            options.method,
-            traj,
-        ));
+        return Ok(Response::from_trajectory(scenario, &system, options, traj));
     }
     start_blows(&system, &mut traj);
     initial_acceleration(&system, &mut traj)?;
@@ -184,12 +195,7 @@ pub fn simulate_from(
         SolverKind::Zoh => zoh::run(&system, dt, steps, &mut traj)?,
         SolverKind::Paper => talbot::run(&system, dt, steps, options.talbot_nodes, &mut traj)?,
     }
-    Ok(Response::from_trajectory(
-        scenario,
-        &system,
-        options.method,
-        traj,
-    ))
+    Ok(Response::from_trajectory(scenario, &system, options, traj))
 }
 
 /// Ideal impulses at t = 0: the initial velocities jump by M(0)⁻¹ B I.
