@@ -13,7 +13,6 @@
 //! decay gives the damping (a log-linear fit of its extrema between 0.9 and 0.25 of r(0))
 //! and its zero crossings the damped frequency.
 
-use faer::{Mat, Side};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use spanlab_signal::{PeakOptions, WelchConfig, Window, cross_spectral_matrix_thinned, find_peaks};
@@ -192,26 +191,26 @@ pub fn singular_spectrum(
     )?;
     let l = channels.len();
     let bins = csd.freqs_hz.len();
-    // One Hermitian eigen-decomposition per line, the lines in parallel.
+    // One Hermitian eigen-decomposition per line, the lines in parallel (nalgebra's: at
+    // the 2–3 channels of a record it costs a fraction of faer's, whose set-up is made for
+    // large matrices).
     let per_line: Vec<(Vec<f64>, Vec<C64>)> = (0..bins)
         .into_par_iter()
         .map(|k| {
             let g = csd.matrix(k);
-            let m = Mat::<faer::c64>::from_fn(l, l, |a, b| {
-                let v = g[a * l + b];
-                faer::c64::new(v.re, v.im)
-            });
-            let e = m
-                .self_adjoint_eigen(Side::Lower)
-                .map_err(|_| ModalError::NoConvergence("a cross-spectral eigen-decomposition"))?;
-            // Ascending eigenvalues: the last is s₁.
-            let s = e.S().column_vector();
-            let u = e.U();
+            if l == 1 {
+                return Ok((vec![g[0].re.max(0.0)], vec![C64::new(1.0, 0.0)]));
+            }
+            let m = nalgebra::DMatrix::<C64>::from_fn(l, l, |a, b| g[a * l + b]);
+            let e = nalgebra::linalg::SymmetricEigen::try_new(m, f64::EPSILON, 100 * l).ok_or(
+                ModalError::NoConvergence("a cross-spectral eigen-decomposition"),
+            )?;
+            // Descending: s₁ first, its vector the first singular vector.
+            let mut order: Vec<usize> = (0..l).collect();
+            order.sort_by(|&a, &b| e.eigenvalues[b].total_cmp(&e.eigenvalues[a]));
             Ok((
-                (0..l).map(|j| s[l - 1 - j].re.max(0.0)).collect(),
-                (0..l)
-                    .map(|a| C64::new(u[(a, l - 1)].re, u[(a, l - 1)].im))
-                    .collect(),
+                order.iter().map(|&j| e.eigenvalues[j].max(0.0)).collect(),
+                (0..l).map(|a| e.eigenvectors[(a, order[0])]).collect(),
             ))
         })
         .collect::<Result<_, ModalError>>()?;
