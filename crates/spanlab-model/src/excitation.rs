@@ -350,6 +350,14 @@ fn sinc(x: f64) -> f64 {
     }
 }
 
+thread_local! {
+    /// The synthesis's FFT plans, kept per thread (a sweep synthesises thousands of records
+    /// of few distinct lengths; making a plan cost as much as using it). The model keeps its
+    /// own: it depends on no other spanlab crate, so not on `spanlab_signal::plans`.
+    static PLANNER: std::cell::RefCell<RealFftPlanner<f64>> =
+        std::cell::RefCell::new(RealFftPlanner::new());
+}
+
 /// The FFT length for `n` samples: the smallest 2^k, 3·2^k or 5·2^k at or above `n` (at
 /// least 2). The rule of `spanlab_signal::plans::fft_length`, which the model may not call
 /// (it depends on no other spanlab crate).
@@ -381,7 +389,7 @@ pub(crate) fn synthesise(a: &Ambient, forces: usize, len: usize, dt_s: f64) -> V
         return out;
     }
     let n = fft_length(len);
-    let inv = RealFftPlanner::<f64>::new().plan_fft_inverse(n);
+    let inv = PLANNER.with(|p| p.borrow_mut().plan_fft_inverse(n));
     let bins = n / 2 + 1;
     let mut rng = ChaCha8Rng::seed_from_u64(a.seed);
     let mut normal = || -> f64 { StandardNormal.sample(&mut rng) };
