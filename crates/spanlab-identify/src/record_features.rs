@@ -295,6 +295,11 @@ fn single_mode_fit(f: &[f64], s: &[f64], peak_hz: f64) -> Option<SingleMode> {
     // One buffer for the shape at every grid point; the spectrum's logarithms once.
     let mut g = vec![0.0; f.len()];
     let ln_s: Vec<f64> = s.iter().map(|v| v.max(f64::MIN_POSITIVE).ln()).collect();
+    // The weights of the relative errors, 1/S², once.
+    let weights: Vec<f64> = s
+        .iter()
+        .map(|sk| 1.0 / (sk * sk).max(f64::MIN_POSITIVE))
+        .collect();
     let db_per_neper = 10.0 / std::f64::consts::LN_10;
     for i in 0..=60 {
         let fn_hz = peak_hz * (0.85 + 0.3 * i as f64 / 60.0);
@@ -305,8 +310,7 @@ fn single_mode_fit(f: &[f64], s: &[f64], peak_hz: f64) -> Option<SingleMode> {
             }
             // Minimise Σ ((A g + N − S)/S)²: normal equations in (A, N).
             let (mut gg, mut gn, mut nn, mut gs, mut ns) = (0.0, 0.0, 0.0, 0.0, 0.0);
-            for (gk, sk) in g.iter().zip(s) {
-                let w = 1.0 / (sk * sk).max(f64::MIN_POSITIVE);
+            for ((gk, sk), &w) in g.iter().zip(s).zip(&weights) {
                 gg += w * gk * gk;
                 gn += w * gk;
                 nn += w;

@@ -42,7 +42,9 @@ fn eigen_step(c: &mut Criterion) {
         g.bench_with_input(
             BenchmarkId::new("spanlab upper_eigenpairs", n),
             &n,
-            |bch, _| bch.iter(|| upper_eigenpairs(std::hint::black_box(&b).clone(), 1e-12, &p)),
+            |bch, _| {
+                bch.iter(|| upper_eigenpairs(std::hint::black_box(&b).clone(), 1e-12, &p, |_| true))
+            },
         );
         g.bench_with_input(
             BenchmarkId::new("nalgebra real Schur form with Q", n),

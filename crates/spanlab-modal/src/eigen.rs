@@ -15,7 +15,7 @@
 use nalgebra::{Complex, DMatrix};
 
 /// One eigenvalue μ (Im μ > `im_floor`·|μ|) and its right eigenvector x seen through a
-/// projection: P x, with x of unit 2-norm (its phase arbitrary).
+/// projection: P x, with x of unit 2-norm (its phase arbitrary); empty when not wanted.
 pub struct EigenPair {
     /// μ.
     pub value: Complex<f64>,
@@ -25,12 +25,14 @@ pub struct EigenPair {
 
 /// The eigenpairs of `b` whose eigenvalue lies above the real axis by more than
 /// `im_floor` × its modulus, each vector through the projection `p` (rows × n; SSI passes
-/// the observation matrix, so that only the mode shape at the channels is formed). None
-/// when `b` is not finite or the QR iteration does not converge.
+/// the observation matrix, so that only the mode shape at the channels is formed) where
+/// `wanted(μ)` holds, else empty. None when `b` is not finite or the QR iteration does not
+/// converge.
 pub fn upper_eigenpairs(
     b: DMatrix<f64>,
     im_floor: f64,
     p: &DMatrix<f64>,
+    wanted: impl Fn(Complex<f64>) -> bool,
 ) -> Option<Vec<EigenPair>> {
     let n = b.nrows();
     if n == 0 || b.ncols() != n || b.iter().any(|v| !v.is_finite()) || p.ncols() != n {
@@ -53,6 +55,12 @@ pub fn upper_eigenpairs(
         .into_iter()
         .filter(|mu| mu.im > im_floor * mu.norm())
         .map(|mu| {
+            if !wanted(mu) {
+                return EigenPair {
+                    value: mu,
+                    projected: Vec::new(),
+                };
+            }
             let y = inverse_iteration(&h_rows, n, mu, scale.max(f64::MIN_POSITIVE), &mut work);
             let projected = (0..pq.nrows())
                 .map(|i| (0..n).map(|j| y[j] * pq[(i, j)]).sum())
@@ -333,8 +341,8 @@ mod tests {
                 let inv = m.clone().try_inverse().expect("invertible");
                 b = &m * d * inv;
             }
-            let ours =
-                upper_eigenpairs(b.clone(), 1e-12, &DMatrix::identity(n, n)).expect("converges");
+            let ours = upper_eigenpairs(b.clone(), 1e-12, &DMatrix::identity(n, n), |_| true)
+                .expect("converges");
             let fm = Mat::<f64>::from_fn(n, n, |i, j| b[(i, j)]);
             let peer = fm.eigen().expect("faer");
             let mut want: Vec<Complex<f64>> = peer

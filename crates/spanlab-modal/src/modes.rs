@@ -386,7 +386,11 @@ fn ssi_modes(
     o: &ModalOptions,
 ) -> Result<SsiOutcome, ModalError> {
     let t0 = std::time::Instant::now();
-    let model = ssi_cov(x, fs, &o.ssi, band.0)?;
+    // Shapes only for the poles the stabilisation's physical filter can keep.
+    let c = &o.criteria;
+    let physical =
+        |f: f64, xi: f64| xi > 0.0 && xi <= c.max_damping_ratio && f >= band.0 && f <= band.1;
+    let model = ssi_cov(x, fs, &o.ssi, band.0, &physical)?;
     let ssi_s = t0.elapsed().as_secs_f64();
     let mut poles = model.poles;
     label_poles(&mut poles, band, &o.criteria);

@@ -149,12 +149,16 @@ pub struct SsiModel {
     pub poles: Vec<Vec<Pole>>,
 }
 
-/// Runs SSI-cov on equally long, finite `channels` sampled at `fs_hz`.
+/// Runs SSI-cov on equally long, finite `channels` sampled at `fs_hz`, for modes above
+/// `f_lo_hz`. Every pole is returned; only those for which `shapes_for(frequency_hz,
+/// damping_ratio)` holds get their shape formed (the others, which the stabilisation's
+/// physical filter drops anyway, carry an empty shape, MPC 0 and MPD NaN).
 pub fn ssi_cov(
     channels: &[&[f64]],
     fs_hz: f64,
     opts: &SsiOptions,
     f_lo_hz: f64,
+    shapes_for: &(dyn Fn(f64, f64) -> bool + Sync),
 ) -> Result<SsiModel, ModalError> {
     let l = channels.len();
     let n = channels.first().map_or(0, |c| c.len());
@@ -277,10 +281,20 @@ pub fn ssi_cov(
             // Real eigenvalues are no oscillating mode; one of each conjugate pair is kept.
             // The shapes at the channels: C ψ, C the first block row of U (scaled back).
             let c = nalgebra::DMatrix::from_fn(l, order, |a, j| first[(a, j)] * scales[a]);
+            // λ = ln(μ)·f_s, its frequency |λ|/2π and damping −Re λ/|λ|.
+            let pole_of = |mu: Complex<f64>| {
+                let lam = Complex::new(mu.norm().ln(), mu.im.atan2(mu.re)) * fs_hz;
+                let w = lam.norm();
+                (w / (2.0 * std::f64::consts::PI), -lam.re / w)
+            };
             let pairs = upper_eigenpairs(
                 nalgebra::DMatrix::from_fn(order, order, |i, j| b[(i, j)]),
                 1e-12,
                 &c,
+                |mu| {
+                    let (f, xi) = pole_of(mu);
+                    shapes_for(f, xi)
+                },
             )
             .ok_or(ModalError::NoConvergence("an eigen-decomposition of A"))?;
             let mut at_order = Vec::new();
@@ -289,14 +303,14 @@ pub fn ssi_cov(
                 projected: shape,
             } in pairs
             {
-                let lam = Complex::new(mu.norm().ln(), mu.im.atan2(mu.re)) * fs_hz;
-                let w = lam.norm();
+                let (frequency_hz, damping_ratio) = pole_of(mu);
+                let formed = !shape.is_empty();
                 at_order.push(Pole {
                     order,
-                    frequency_hz: w / (2.0 * std::f64::consts::PI),
-                    damping_ratio: -lam.re / w,
-                    mpc: mpc(&shape),
-                    mpd_deg: mpd_deg(&shape),
+                    frequency_hz,
+                    damping_ratio,
+                    mpc: if formed { mpc(&shape) } else { 0.0 },
+                    mpd_deg: if formed { mpd_deg(&shape) } else { f64::NAN },
                     shape,
                     status: PoleStatus::Unstable,
                 });
