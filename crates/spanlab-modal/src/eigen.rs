@@ -162,7 +162,8 @@ pub fn hessenberg_eigenvalues(mut h: Vec<f64>, n: usize) -> Option<Vec<Complex<f
             p = (rr * ss - w) / h[at(m + 1, m)] + h[at(m, m + 1)];
             q = h[at(m + 1, m + 1)] - z - rr - ss;
             r = h[at(m + 2, m + 1)];
-            let s = p.abs() + q.abs() + r.abs();
+            // (Never 0 in exact arithmetic, since h[m + 2][m + 1] ≠ 0 in the active block.)
+            let s = (p.abs() + q.abs() + r.abs()).max(f64::MIN_POSITIVE);
             p /= s;
             q /= s;
             r /= s;

@@ -351,9 +351,10 @@ fn sinc(x: f64) -> f64 {
 }
 
 thread_local! {
-    /// The synthesis's FFT plans, kept per thread (a sweep synthesises thousands of records
-    /// of few distinct lengths; making a plan cost as much as using it). The model keeps its
-    /// own: it depends on no other spanlab crate, so not on `spanlab_signal::plans`.
+    /// The synthesis's FFT plans, kept per thread: a sweep synthesises thousands of records
+    /// of few distinct lengths (planning each anew had been 2.5 % of a field sweep's
+    /// instructions). The model keeps its own: it depends on no other spanlab crate, so not
+    /// on `spanlab_signal::plans`.
     static PLANNER: std::cell::RefCell<RealFftPlanner<f64>> =
         std::cell::RefCell::new(RealFftPlanner::new());
 }
