@@ -35,7 +35,7 @@ impl StationResponse {
 }
 
 /// Response of one TMD.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Default, Serialize)]
 pub struct TmdResponse {
     /// TMD name.
     pub name: String,
@@ -62,26 +62,6 @@ pub struct TmdResponse {
     pub stored_energy_j: Vec<f64>,
     /// Energy dissipated in the TMD's dashpot, ∫ c u̇_r² dτ, in joules (trapezoidal).
     pub dissipated_energy_j: Vec<f64>,
-}
-
-impl TmdResponse {
-    /// A response with no name and every series empty.
-    fn empty() -> Self {
-        Self {
-            name: String::new(),
-            position_m: None,
-            relative_displacement_m: Vec::new(),
-            relative_velocity_m_per_s: Vec::new(),
-            relative_acceleration_m_per_s2: Vec::new(),
-            total_displacement_m: Vec::new(),
-            total_velocity_m_per_s: Vec::new(),
-            total_acceleration_m_per_s2: Vec::new(),
-            contact_force_n: Vec::new(),
-            energy_flow_j: Vec::new(),
-            stored_energy_j: Vec::new(),
-            dissipated_energy_j: Vec::new(),
-        }
-    }
 }
 
 /// A point force acting on the structure (ambient, or a half-sine blow; ideal impulses are
@@ -225,7 +205,7 @@ impl Response {
                         total_acceleration_m_per_s2: (0..n_t)
                             .map(|k| traj.qdd[k * n + nm + j] + wdd[k])
                             .collect(),
-                        ..TmdResponse::empty()
+                        ..TmdResponse::default()
                     };
                 }
                 let ur = col(&traj.q);
