@@ -26,8 +26,9 @@
 //! PSD split test scored against it joins as its clamped log-odds (`psd-split`), unless
 //! the pair's shapes differ. Without any pair, the most damped mode may be a merged pair:
 //! its `damping` term, capped at 0 and less `single_mode_penalty`, raises doubt but does not
-//! decide; on an ambient record its spectrum may (`merged-pair`: the two-DOF pair against one
-//! mode, fitted to the first singular value, [`crate::merged_pair`]; the statistic times
+//! decide; its spectrum may (`merged-pair`: the two-DOF pair against one mode, fitted to the
+//! first singular value of an ambient record's Welch average or of a free decay's
+//! whole-record DFT, [`crate::merged_pair`]; the statistic times
 //! `merged_llr_scale`, clamped to [0, `merged_llr_limit`]). Three or more modes of one shape
 //! within `comb_ratio` are one drifting mode (a
 //! mass on the span): the modal test is then undecided. The record's probability is
@@ -129,6 +130,14 @@ pub struct DetectionCriteria {
     /// penalty outweighs the gain) is what a bare mode and a TMD too weak or too far off to
     /// shape the peak both give, so it says nothing either way.
     pub merged_llr_limit: f64,
+    /// Gamma shape a line of a free decay's whole-record DFT weighs in the test, with two or
+    /// more stations (one station: 1). Its lines are the impulse response's, deterministic
+    /// but for the noise: Gamma(1), exact for the noise floor, understates what the decay's
+    /// lines carry. Chosen on the development draw (seed 1): up to 12, no more bare hammer
+    /// records with 2–3 stations were called TMDs; 8 leaves a margin. With one station,
+    /// where the shape check is not available, 8 called 7 more bare records TMDs for 3
+    /// more TMDs found.
+    pub merged_decay_degrees: f64,
 }
 
 impl Default for DetectionCriteria {
@@ -152,8 +161,8 @@ impl Default for DetectionCriteria {
             structure_damping_sigma: std::f64::consts::LN_2,
             // Fitted by `spanlab detection-set datasets/tmd-detection.toml --calibrate` on
             // the development draw (seed 1, 2000 records).
-            calibration_slope: 0.523,
-            calibration_offset: 0.420,
+            calibration_slope: 0.534,
+            calibration_offset: 0.411,
             tuning_tolerance: 0.05,
             damping_band: (0.6, 1.4),
             interval_draws: 200,
@@ -171,6 +180,7 @@ impl Default for DetectionCriteria {
             merged_min_mac: 0.8,
             merged_llr_scale: 0.5,
             merged_llr_limit: 6.0,
+            merged_decay_degrees: 8.0,
         }
     }
 }
@@ -283,8 +293,8 @@ pub struct TmdDecision {
     pub damping_over_optimal: Option<Estimate>,
     /// Structural damping used in the inversion.
     pub structure_damping_ratio: Option<f64>,
-    /// The merged-pair spectrum test of the lone (most damped) mode, on a stationary
-    /// record ([`crate::merged_pair`]); None when it did not run or declined (see
+    /// The merged-pair spectrum test of the lone (most damped) mode, on an ambient record
+    /// or a free decay ([`crate::merged_pair`]); None when it did not run or declined (see
     /// [`crate::merged_pair::fit_merged_pair`]). With a prior, its f_s is the fit's (the
     /// prior only chose the lone mode).
     pub merged_pair: Option<MergedPairFit>,
@@ -851,6 +861,69 @@ fn drifting_comb(modes: &[Mode], stations: usize, c: &DetectionCriteria) -> Opti
     None
 }
 
+/// The merged-pair test ([`merged_test`]): the fit, where it was centred
+/// (Hz) and its evidence (the statistic scaled and clamped; 0 when the shapes differ).
+#[derive(Clone, Copy)]
+struct MergedTest {
+    fit: MergedPairFit,
+    centre_hz: f64,
+    llr: f64,
+}
+
+impl DetectionCriteria {
+    /// The merged-pair test's evidence: the statistic times `merged_llr_scale`, clamped to
+    /// [0, `merged_llr_limit`]; 0 when two stations or more see different shapes at the
+    /// fitted pair's modes.
+    fn merged_llr(&self, f: &MergedPairFit) -> f64 {
+        if f.mac.is_some_and(|m| m < self.merged_min_mac) {
+            0.0
+        } else {
+            (self.merged_llr_scale * f.statistic)
+                .min(self.merged_llr_limit)
+                .max(0.0)
+        }
+    }
+}
+
+/// The merged-pair test about the lone mode `m` of `modes`, over the lines between its
+/// neighbouring modes; on a free decay seen by two or more stations every line weighs
+/// `merged_decay_degrees` (one station: 1).
+fn merged_test(
+    s: &SingularSpectrum,
+    excitation: Excitation,
+    band_hz: (f64, f64),
+    modes: &[Mode],
+    m: &Mode,
+    stations: usize,
+    c: &DetectionCriteria,
+) -> Option<MergedTest> {
+    let f_hz = m.frequency_hz;
+    let below = modes
+        .iter()
+        .map(|u| u.frequency_hz)
+        .filter(|&g| g < f_hz)
+        .fold(band_hz.0, |a, g| a.max((g * f_hz).sqrt()));
+    let above = modes
+        .iter()
+        .map(|u| u.frequency_hz)
+        .filter(|&g| g > f_hz)
+        .fold(band_hz.1, |a, g| a.min((g * f_hz).sqrt()));
+    // With one station the fit's shape check is not available: its lines weigh as the
+    // noise floor's.
+    let degrees = (excitation == Excitation::FreeDecay).then_some(if stations >= 2 {
+        c.merged_decay_degrees
+    } else {
+        1.0
+    });
+    let xi = m.damping_ratio.unwrap_or(0.01);
+    let fit = fit_merged_pair(s, f_hz, xi, (below, above), stations, degrees, c)?;
+    Some(MergedTest {
+        fit,
+        centre_hz: f_hz,
+        llr: c.merged_llr(&fit),
+    })
+}
+
 fn detect_on_modes(
     modal: &ModalResult,
     stations: usize,
@@ -900,51 +973,50 @@ fn detect_on_modes(
     }
     // The lone-mode alternative: the most damped mode (near the prior, with one) read as a
     // merged pair.
-    let near_prior = |m: &Mode| {
-        prior.is_none_or(|p| (m.frequency_hz / p.f0_hz - 1.0).abs() <= 3.0 * p.tolerance)
-    };
-    let lone = usable.iter().filter(|m| near_prior(m)).max_by(|a, b| {
-        a.damping_ratio
-            .unwrap_or(0.0)
-            .total_cmp(&b.damping_ratio.unwrap_or(0.0))
-    });
+    let near_prior =
+        |f_hz: f64| prior.is_none_or(|p| (f_hz / p.f0_hz - 1.0).abs() <= 3.0 * p.tolerance);
+    let lone = usable
+        .iter()
+        .filter(|m| near_prior(m.frequency_hz))
+        .max_by(|a, b| {
+            a.damping_ratio
+                .unwrap_or(0.0)
+                .total_cmp(&b.damping_ratio.unwrap_or(0.0))
+        });
     let lone_damping_llr = lone.map(|m| c.damping_llr(m.damping_ratio.unwrap_or(0.0)));
     // The lone mode's spectrum: one mode, or a pair merged into one peak? Not fitted when
-    // the likeliest pair wins whatever it says.
+    // the likeliest pair wins whatever it says. (Fitting it about every mode, and about the
+    // strongest peak no mode explains, was tried on the development draw: it found as many
+    // TMDs on the wrong mode as on the right one, and called more bare spans TMDs.)
     // The lone mode's evidence without its spectrum: its damping, capped at 0, less the penalty.
     let lone_base = lone_damping_llr.map(|l| l.min(0.0) - c.single_mode_penalty);
     let lone_best = lone_base.map(|l| l + c.merged_llr_limit);
     let pair_wins_anyway = best
         .as_ref()
         .is_some_and(|b| lone_best.is_none_or(|l| b.llr >= l));
-    let merged = lone
-        .filter(|_| modal.excitation == Excitation::Ambient && !pair_wins_anyway)
-        .and_then(|m| {
-            let k = usable.iter().position(|u| std::ptr::eq(u, m))?;
-            let lo = k.checked_sub(1).map_or(modal.band_hz.0, |j| {
-                (usable[j].frequency_hz * m.frequency_hz).sqrt()
-            });
-            let hi = usable.get(k + 1).map_or(modal.band_hz.1, |u| {
-                (u.frequency_hz * m.frequency_hz).sqrt()
-            });
-            fit_merged_pair(
-                &modal.spectrum,
-                m.frequency_hz,
-                m.damping_ratio.unwrap_or(0.01),
-                (lo.max(modal.band_hz.0), hi.min(modal.band_hz.1)),
+    // An ambient record's Welch spectrum; a free decay's whole-record DFT, whose lines are
+    // its impulse response's shape (a Welch average of a transient smears it).
+    let merged_spectrum = match modal.excitation {
+        Excitation::Ambient => Some(&modal.spectrum),
+        Excitation::FreeDecay => modal.decay_spectrum.as_ref(),
+        Excitation::Auto => None,
+    };
+    let tested = lone
+        .zip(merged_spectrum)
+        .filter(|_| !pair_wins_anyway)
+        .and_then(|(m, spectrum)| {
+            merged_test(
+                spectrum,
+                modal.excitation,
+                modal.band_hz,
+                &usable,
+                m,
                 stations,
                 c,
             )
         });
-    let merged_llr = merged.map(|f| {
-        if f.mac.is_some_and(|m| m < c.merged_min_mac) {
-            0.0
-        } else {
-            (c.merged_llr_scale * f.statistic)
-                .min(c.merged_llr_limit)
-                .max(0.0)
-        }
-    });
+    let merged = tested.map(|t| t.fit);
+    let merged_llr = tested.map(|t| t.llr);
     let lone_llr = lone_base.map(|l| l + merged_llr.unwrap_or(0.0));
     let modes_says = format!(
         "{} modes: {}",
@@ -997,12 +1069,17 @@ fn detect_on_modes(
                 100.0 * m.damping_ratio.unwrap_or(0.0)
             ),
         });
-        if let (Some(f), Some(t)) = (merged, merged_llr) {
+        if let Some(MergedTest {
+            fit: f,
+            centre_hz,
+            llr: t,
+        }) = tested
+        {
             evidence.push(Evidence {
                 test: "merged-pair",
                 llr: t,
                 says: format!(
-                    "its spectrum over {} lines (Gamma shape {:.1}): a merged pair (f_s {:.2} Hz, \
+                    "the spectrum about {centre_hz:.2} Hz over {} lines (Gamma shape {:.1}): a merged pair (f_s {:.2} Hz, \
                      f_t {:.2} Hz, μ {:.4}, ξ_t {:.1} %) fits better than one mode ({:.2} Hz, \
                      {:.2} %) by {:.1} in log-likelihood less the Schwarz penalty{}",
                     f.lines,
@@ -1039,9 +1116,9 @@ fn detect_on_modes(
                     pseudo(poles.f_high_hz, poles.xi_high),
                 );
                 let reason = format!(
-                    "no identified pair makes a TMD; the spectrum about the mode at {:.2} Hz fits a pair \
+                    "no identified pair makes a TMD; the spectrum about {centre_hz:.2} Hz fits a pair \
                      {:.2} / {:.2} Hz (merged, or one branch unresolved), which",
-                    m.frequency_hz, poles.f_low_hz, poles.f_high_hz
+                    poles.f_low_hz, poles.f_high_hz
                 );
                 return TmdDecision {
                     pair_hz: Some((poles.f_low_hz, poles.f_high_hz)),

@@ -12,8 +12,12 @@
 //! The fit is by Whittle's likelihood: a Welch average of K segments makes every line
 //! Gamma-distributed, shape K, about the true spectrum, so −ln L = K Σ (P̂/P + ln P) + const.
 //! K is the segments' effective number ([`spanlab_modal::SingularSpectrum::effective_segments`]):
-//! where a few segments carry the energy, they weigh as few (the detector runs the test on
-//! ambient records only, but a record decided ambient may still hold a transient). The test
+//! where a few segments carry the energy, they weigh as few (a record decided ambient may
+//! still hold a transient). On a free decay the detector fits the record's whole-record DFT
+//! ([`spanlab_modal::fdd::free_decay_spectrum`]), one segment: K = 1, which is exact for
+//! the noise floor's lines and conservative for the decay's, deterministic but for the
+//! noise (the likelihood then weighs a line's misfit by its log ratio, not by the noise's
+//! small scatter, so the model's imperfections do not count as evidence). The test
 //! statistic is the log-likelihood gain of the pair over the single mode, less the Schwarz
 //! penalty of the pair's three further parameters (1.5 ln n over n lines).
 //!
@@ -47,7 +51,8 @@ pub struct MergedPairFit {
     pub single_damping: f64,
     /// Lines fitted (one per resolution cell).
     pub lines: usize,
-    /// Gamma shape of a line (the segments' effective number times the overlap's gain).
+    /// Gamma shape of a line (the segments' effective number times the overlap's gain, or
+    /// the value the caller gave: a free decay's).
     pub degrees: f64,
     /// MAC of the first singular vectors at the lines nearest the fitted pair's two modes
     /// (None: one station). A mode outside the fitted band is read where it lies: when the
@@ -290,7 +295,9 @@ where
 
 /// Fits a single mode and a merged pair to the first singular value of `s` within
 /// `c.merged_band_ratio` of `f_mode_hz` (and inside `band_hz`, which excludes the other
-/// identified modes), starting the single mode at damping `xi_mode`. None when the band holds
+/// identified modes), starting the single mode at damping `xi_mode`, every line weighing
+/// `line_degrees` (None: the spectrum's effective segments times the overlap's gain). None
+/// when the band holds
 /// fewer than `c.merged_min_lines` lines, when the single mode's half-power band spans fewer
 /// than `c.merged_min_cells` resolution cells, when the fitted pair has an overdamped root,
 /// or when a fit fails.
@@ -300,6 +307,7 @@ pub fn fit_merged_pair(
     xi_mode: f64,
     band_hz: (f64, f64),
     stations: usize,
+    line_degrees: Option<f64>,
     c: &DetectionCriteria,
 ) -> Option<MergedPairFit> {
     let s1 = s.values.first()?;
@@ -310,13 +318,15 @@ pub fn fit_merged_pair(
         f_hz: Vec::new(),
         p: Vec::new(),
         x: Vec::new(),
-        degrees: (s.effective_segments
-            * if s.segments > 1 {
-                HANN_HALF_OVERLAP_GAIN
-            } else {
-                1.0
-            })
-        .max(1.0),
+        degrees: line_degrees.unwrap_or(
+            (s.effective_segments
+                * if s.segments > 1 {
+                    HANN_HALF_OVERLAP_GAIN
+                } else {
+                    1.0
+                })
+            .max(1.0),
+        ),
     };
     for k in (0..s.freqs_hz.len()).step_by(step) {
         let f = s.freqs_hz[k];
@@ -508,7 +518,7 @@ mod tests {
             one_shape,
         );
         let c = DetectionCriteria::default();
-        let fit = fit_merged_pair(&s, 8.0, 0.04, (1.0, 29.0), 2, &c).expect("a fit");
+        let fit = fit_merged_pair(&s, 8.0, 0.04, (1.0, 29.0), 2, None, &c).expect("a fit");
         assert!(fit.statistic > 20.0, "{fit:?}");
         assert!((fit.sys.f_tmd_hz / ft - 1.0).abs() < 0.03, "{fit:?}");
         assert!((fit.sys.mass_ratio / mu - 1.0).abs() < 0.5, "{fit:?}");
@@ -518,7 +528,7 @@ mod tests {
         assert_eq!(fit.degrees, K);
         // Averaged over overlapping segments, a line weighs Welch's 0.947 of a segment.
         let overlapped = SingularSpectrum { segments: 40, ..s };
-        let fit = fit_merged_pair(&overlapped, 8.0, 0.04, (1.0, 29.0), 2, &c).expect("a fit");
+        let fit = fit_merged_pair(&overlapped, 8.0, 0.04, (1.0, 29.0), 2, None, &c).expect("a fit");
         assert!((fit.degrees - 0.947 * K).abs() < 1e-12, "{}", fit.degrees);
     }
 
@@ -534,7 +544,7 @@ mod tests {
         };
         let s = spectrum(truth, one_shape);
         let c = DetectionCriteria::default();
-        let fit = fit_merged_pair(&s, 8.0, 0.015, (1.0, 29.0), 2, &c).expect("a fit");
+        let fit = fit_merged_pair(&s, 8.0, 0.015, (1.0, 29.0), 2, None, &c).expect("a fit");
         assert!(fit.statistic < 0.0, "{fit:?}");
         assert!((fit.single_hz / fn_hz - 1.0).abs() < 0.005, "{fit:?}");
         assert!((fit.single_damping / xi - 1.0).abs() < 0.2, "{fit:?}");
@@ -558,8 +568,103 @@ mod tests {
         };
         let s = spectrum(truth, shape);
         let c = DetectionCriteria::default();
-        let fit = fit_merged_pair(&s, 8.4, 0.03, (1.0, 29.0), 2, &c).expect("a fit");
+        let fit = fit_merged_pair(&s, 8.4, 0.03, (1.0, 29.0), 2, None, &c).expect("a fit");
         assert!(fit.mac.is_some_and(|m| m < c.merged_min_mac), "{fit:?}");
+    }
+
+    /// The structure's acceleration after a blow (unit impulse at 0.5 s, unit structural
+    /// mass) of structure + TMD (μ = 0 for the bare structure), by RK4 on the 2×2 equations
+    /// of motion at 64 substeps a sample, sampled at `fs_hz` for `seconds`.
+    fn blow_response(fs_hz: f64, seconds: f64, sys: &TwoDof) -> Vec<f64> {
+        let tau = 2.0 * std::f64::consts::PI;
+        let (ws, wt) = (tau * sys.f_structure_hz, tau * sys.f_tmd_hz);
+        let mu = sys.mass_ratio;
+        let (k1, c1) = (ws * ws, 2.0 * sys.structure_damping_ratio * ws);
+        let (k2, c2) = (mu * wt * wt, 2.0 * sys.tmd_damping_ratio * mu * wt);
+        let accel = |y: [f64; 4]| {
+            let [x1, v1, x2, v2] = y;
+            let f = k2 * (x2 - x1) + c2 * (v2 - v1);
+            let a1 = -k1 * x1 - c1 * v1 + f;
+            let a2 = if mu > 0.0 { -f / mu } else { 0.0 };
+            (a1, a2)
+        };
+        let deriv = |y: [f64; 4]| {
+            let (a1, a2) = accel(y);
+            [y[1], a1, y[3], a2]
+        };
+        let h = 1.0 / (64.0 * fs_hz);
+        let n = (seconds * fs_hz) as usize;
+        let blow = (0.5 * fs_hz) as usize;
+        let mut y = [0.0; 4];
+        let mut out = Vec::with_capacity(n);
+        for k in 0..n {
+            if k == blow {
+                y[1] += 1.0;
+            }
+            out.push(accel(y).0);
+            for _ in 0..64 {
+                let add =
+                    |a: [f64; 4], b: [f64; 4], s: f64| std::array::from_fn(|i| a[i] + s * b[i]);
+                let k1v = deriv(y);
+                let k2v = deriv(add(y, k1v, 0.5 * h));
+                let k3v = deriv(add(y, k2v, 0.5 * h));
+                let k4v = deriv(add(y, k3v, h));
+                y = std::array::from_fn(|i| {
+                    y[i] + h / 6.0 * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i])
+                });
+            }
+        }
+        out
+    }
+
+    /// Two stations of one shape (1, 0.6) seeing `a`, each with white noise of 1e-3 of the
+    /// response's peak: the free decay's whole-record spectrum.
+    fn decay_spectrum(a: &[f64], fs_hz: f64) -> SingularSpectrum {
+        let mut rng = ChaCha8Rng::seed_from_u64(23);
+        let peak = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let noise = rand_distr::Normal::new(0.0, 1e-3 * peak).expect("a spread");
+        let c1: Vec<f64> = a.iter().map(|v| v + noise.sample(&mut rng)).collect();
+        let c2: Vec<f64> = a.iter().map(|v| 0.6 * v + noise.sample(&mut rng)).collect();
+        spanlab_modal::free_decay_spectrum(&[&c1, &c2], fs_hz).expect("a spectrum")
+    }
+
+    #[test]
+    fn a_blows_decay_tells_a_merged_pair_from_one_mode() {
+        // 20 s at 64 Hz after a blow: a Den Hartog TMD of μ = 0.02 on an 8 Hz mode (0.5 %),
+        // and the bare mode at 1.5 %, simulated in time, independently of the fit's
+        // frequency-domain model.
+        let (fs_hz, seconds) = (64.0, 20.0);
+        let mu = 0.02;
+        let (f_opt, xi_opt) = den_hartog(mu);
+        let tuned = TwoDof {
+            f_structure_hz: 8.0,
+            structure_damping_ratio: 0.005,
+            f_tmd_hz: f_opt * 8.0,
+            tmd_damping_ratio: xi_opt,
+            mass_ratio: mu,
+        };
+        let c = DetectionCriteria::default();
+        let k = Some(c.merged_decay_degrees);
+        let s = decay_spectrum(&blow_response(fs_hz, seconds, &tuned), fs_hz);
+        let fit = fit_merged_pair(&s, 8.0, 0.04, (1.0, 31.0), 2, k, &c).expect("a fit");
+        assert!(fit.statistic > 0.0, "{fit:?}");
+        assert!(
+            (fit.sys.f_tmd_hz / tuned.f_tmd_hz - 1.0).abs() < 0.03,
+            "{fit:?}"
+        );
+        assert!((fit.sys.mass_ratio / mu - 1.0).abs() < 0.5, "{fit:?}");
+        assert!(fit.mac.is_some_and(|m| m > c.merged_min_mac), "{fit:?}");
+        assert_eq!(fit.degrees, c.merged_decay_degrees);
+        let bare = TwoDof {
+            structure_damping_ratio: 0.015,
+            mass_ratio: 0.0,
+            ..tuned
+        };
+        let s = decay_spectrum(&blow_response(fs_hz, seconds, &bare), fs_hz);
+        let fit = fit_merged_pair(&s, 8.0, 0.015, (1.0, 31.0), 2, k, &c).expect("a fit");
+        assert!(fit.statistic < 0.0, "{fit:?}");
+        assert!((fit.single_hz / 8.0 - 1.0).abs() < 0.005, "{fit:?}");
+        assert!((fit.single_damping / 0.015 - 1.0).abs() < 0.2, "{fit:?}");
     }
 
     #[test]
@@ -571,13 +676,13 @@ mod tests {
         };
         let s = spectrum(truth, one_shape);
         let c = DetectionCriteria::default();
-        assert!(fit_merged_pair(&s, 8.0, 0.001, (1.0, 29.0), 2, &c).is_none());
+        assert!(fit_merged_pair(&s, 8.0, 0.001, (1.0, 29.0), 2, None, &c).is_none());
         // The same spectrum is fitted once the resolution rule is lifted: it is that rule
         // which declines it.
         let lifted = DetectionCriteria {
             merged_min_cells: 0.0,
             ..DetectionCriteria::default()
         };
-        assert!(fit_merged_pair(&s, 8.0, 0.001, (1.0, 29.0), 2, &lifted).is_some());
+        assert!(fit_merged_pair(&s, 8.0, 0.001, (1.0, 29.0), 2, None, &lifted).is_some());
     }
 }

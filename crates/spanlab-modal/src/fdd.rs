@@ -189,11 +189,55 @@ pub fn singular_spectrum(
         },
         plan.max_segments,
     )?;
-    let l = channels.len();
+    decompose(
+        csd,
+        channels.len(),
+        nperseg,
+        fs_hz / nperseg as f64,
+        padding,
+    )
+}
+
+/// The singular-value spectrum of a free decay (`channels` from before the blow to the
+/// record's end, sampled at `fs_hz`): one segment, the whole record, rectangular window,
+/// unpadded, so that the lines are the record's DFT at k/T (T the record's length). The DFT
+/// of a sum of decaying modes at those lines is the modes' frequency response times the
+/// blow's spectrum (a rational function with the same poles; truncation only rescales a
+/// lightly damped mode's residue), so s₁ has the structure's response shape without the
+/// Welch window's smearing of a decay. One segment: a line of the noise floor is
+/// exponentially distributed (`effective_segments` 1); lines of the decay are
+/// deterministic, scattered only by the noise.
+pub fn free_decay_spectrum(
+    channels: &[&[f64]],
+    fs_hz: f64,
+) -> Result<SingularSpectrum, ModalError> {
+    let n = channels.first().map_or(0, |c| c.len());
+    let csd = cross_spectral_matrix_thinned(
+        channels,
+        fs_hz,
+        &WelchConfig {
+            window: Window::Rectangular,
+            nperseg: n,
+            noverlap: Some(0),
+            nfft: Some(n),
+            ..WelchConfig::default()
+        },
+        None,
+    )?;
+    decompose(csd, channels.len(), n, fs_hz / n.max(1) as f64, 1)
+}
+
+/// One Hermitian eigen-decomposition of the `l`-channel cross-spectral matrix per line, the
+/// lines in parallel (nalgebra's: at the 2–3 channels of a record it costs a fraction of
+/// faer's, whose set-up is made for large matrices).
+fn decompose(
+    csd: spanlab_signal::CrossSpectra,
+    l: usize,
+    nperseg: usize,
+    resolution_hz: f64,
+    padding: usize,
+) -> Result<SingularSpectrum, ModalError> {
     let bins = csd.freqs_hz.len();
-    // One Hermitian eigen-decomposition per line, the lines in parallel (nalgebra's: at
-    // the 2–3 channels of a record it costs a fraction of faer's, whose set-up is made for
-    // large matrices).
     let per_line: Vec<(Vec<f64>, Vec<C64>)> = (0..bins)
         .into_par_iter()
         .map(|k| {
@@ -227,7 +271,7 @@ pub fn singular_spectrum(
         values,
         first_vectors,
         nperseg,
-        resolution_hz: fs_hz / nperseg as f64,
+        resolution_hz,
         padding,
         segments: csd.segments,
         effective_segments: csd.effective_segments,

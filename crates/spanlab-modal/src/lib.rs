@@ -30,7 +30,7 @@ pub mod ssi;
 pub mod stabilisation;
 
 pub use error::ModalError;
-pub use fdd::{FddOptions, SingularSpectrum};
+pub use fdd::{FddOptions, SingularSpectrum, free_decay_spectrum};
 pub use mac::{C64, mac, mac_matrix, mac_real, mpc, mpd_deg};
 pub use modes::{
     Excitation, Method, ModalOptions, ModalResult, Mode, Spread, Timings, identify_modes,

@@ -169,6 +169,10 @@ pub struct ModalResult {
     pub diagram: Vec<Vec<Pole>>,
     /// The singular values of the cross-spectral matrix.
     pub spectrum: SingularSpectrum,
+    /// A free decay's whole-record spectrum ([`crate::fdd::free_decay_spectrum`]: one
+    /// rectangular segment, lines at 1/T), the shape of its response without the Welch
+    /// window's smearing; None for an ambient record.
+    pub decay_spectrum: Option<SingularSpectrum>,
     /// Where the time went.
     pub timings: Timings,
 }
@@ -503,6 +507,17 @@ pub fn identify_modes(
         || (o.method == Method::Ssi).then(|| ssi_modes(&views, fs, band, o)),
     );
     let (spectrum, spectrum_s) = spectrum?;
+    // From a second before the loudest one, so that the blow itself is inside: the response
+    // from the blow on is the structure's impulse response, whose modes' amplitudes keep
+    // the ratio the structure (and a TMD) gives them.
+    let decay_spectrum = match excitation {
+        Excitation::FreeDecay => {
+            let from = start.saturating_sub(fs.round() as usize);
+            let whole: Vec<&[f64]> = data.iter().map(|c| &c[from..]).collect();
+            Some(crate::fdd::free_decay_spectrum(&whole, fs)?)
+        }
+        _ => None,
+    };
     let mut result = ModalResult {
         method: o.method,
         fs_hz,
@@ -514,6 +529,7 @@ pub fn identify_modes(
         modes: Vec::new(),
         diagram: Vec::new(),
         spectrum,
+        decay_spectrum,
         timings: Timings {
             spectrum_s,
             ..Timings::default()
