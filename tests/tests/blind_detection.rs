@@ -315,6 +315,70 @@ fn light_tuned_tmds_whose_pair_merges_are_found_on_ambient_records_by_their_spec
 }
 
 #[test]
+fn light_tuned_tmds_whose_pair_merges_are_found_on_hammer_tests_by_their_decays_spectrum() {
+    use spanlab_workbench::detection_set::{DetectionSetSpec, Outcome};
+    // Hammer tests (10-30 s) of the development set's structures, 2-3 stations, no close
+    // mode: 16 with a Den Hartog TMD of μ 0.5-2 % and 16 bare. Seed 6: not a draw anything
+    // was tuned on.
+    let spec_path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../datasets/tmd-detection.toml");
+    let mut spec = DetectionSetSpec::read(&spec_path).expect("spec");
+    spec.seed = 6;
+    let r = &mut spec.ranges;
+    r.excitation_weights = [0.0, 1.0, 0.0];
+    r.stations = vec![2, 3];
+    r.mass_ratio = [0.005, 0.02];
+    r.tuning = [1.0, 1.0];
+    r.damping_over_optimal = [1.0, 1.0];
+    r.as_built_fraction = 0.0;
+    r.close_mode_fraction = 0.0;
+    let cfg = WorkspaceConfig::default();
+    spec.ranges.tmd_fraction = 1.0;
+    let tmds = spec.evaluate(&cfg, 16).expect("draw");
+    spec.ranges.tmd_fraction = 0.0;
+    let bare = spec.evaluate(&cfg, 16).expect("draw");
+    let found = |o: &&Outcome| !o.undecided && o.verdict != Verdict::NoTmd;
+    let by_spectrum = |o: &&Outcome| {
+        o.evidence
+            .iter()
+            .any(|e| e.test == "merged-pair" && e.llr > 0.0)
+    };
+    let hits = tmds.iter().filter(found).count();
+    let hits_by_spectrum = tmds.iter().filter(found).filter(by_spectrum).count();
+    let false_alarms = bare.iter().filter(found).count();
+    let bare_by_spectrum = bare.iter().filter(by_spectrum).count();
+    eprintln!(
+        "{hits} of 16 light tuned TMDs found ({hits_by_spectrum} by the decay's spectrum); \
+         {false_alarms} of 16 bare spans called TMDs ({bare_by_spectrum} positive by it)"
+    );
+    // Before the test ran on free decays, 5 of these 16 were found (9 with it, 4 by it), and
+    // 1 bare span was called a TMD by the modes' pair test.
+    assert!(hits >= 7, "{hits} of 16 found");
+    assert!(
+        hits_by_spectrum >= 2,
+        "{hits_by_spectrum} found by the spectrum"
+    );
+    assert_eq!(
+        bare_by_spectrum, 0,
+        "the decay's spectrum test spoke for a bare span"
+    );
+    assert!(
+        false_alarms <= 2,
+        "{false_alarms} of 16 bare spans called TMDs"
+    );
+    // Where it decided, the fitted pair's TMD is the truth's.
+    for o in tmds.iter().filter(found).filter(by_spectrum) {
+        let truth = o.truth.expect("truth").f_tmd_hz;
+        let f_t = o.f_tmd_hz.expect("an estimate");
+        assert!(
+            (f_t / truth - 1.0).abs() < 0.03,
+            "{}: f_t {f_t} against {truth}",
+            o.id
+        );
+    }
+}
+
+#[test]
 fn a_bad_spec_names_its_file_and_field() {
     let dir = std::env::temp_dir().join("spanlab-bad-detection-spec");
     std::fs::create_dir_all(&dir).expect("dir");
