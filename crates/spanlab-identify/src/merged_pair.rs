@@ -14,10 +14,12 @@
 //! K is the segments' effective number ([`spanlab_modal::SingularSpectrum::effective_segments`]):
 //! where a few segments carry the energy, they weigh as few (a record decided ambient may
 //! still hold a transient). On a free decay the detector fits the record's whole-record DFT
-//! ([`spanlab_modal::fdd::free_decay_spectrum`]), one segment: K = 1, which is exact for
-//! the noise floor's lines and conservative for the decay's, deterministic but for the
-//! noise (the likelihood then weighs a line's misfit by its log ratio, not by the noise's
-//! small scatter, so the model's imperfections do not count as evidence). The test
+//! ([`spanlab_modal::fdd::free_decay_spectrum`]), one segment: its noise floor's lines are
+//! Gamma(1), its decay's deterministic but for the noise, so K = 1 understates them. They
+//! weigh as `merged_decay_degrees` (8, chosen on the development draw) with two or more
+//! stations, as 1 with one station, where the shape check is not available; either way far
+//! below what the noise's small scatter would give, so that the model's imperfections do
+//! not count as evidence. The test
 //! statistic is the log-likelihood gain of the pair over the single mode, less the Schwarz
 //! penalty of the pair's three further parameters (1.5 ln n over n lines).
 //!
