@@ -861,12 +861,11 @@ fn drifting_comb(modes: &[Mode], stations: usize, c: &DetectionCriteria) -> Opti
     None
 }
 
-/// The merged-pair test ([`merged_test`]): the fit, where it was centred
-/// (Hz) and its evidence (the statistic scaled and clamped; 0 when the shapes differ).
+/// The merged-pair test ([`merged_test`]): the fit and its evidence (the statistic scaled
+/// and clamped; 0 when the shapes differ).
 #[derive(Clone, Copy)]
 struct MergedTest {
     fit: MergedPairFit,
-    centre_hz: f64,
     llr: f64,
 }
 
@@ -919,7 +918,6 @@ fn merged_test(
     let fit = fit_merged_pair(s, f_hz, xi, (below, above), stations, degrees, c)?;
     Some(MergedTest {
         fit,
-        centre_hz: f_hz,
         llr: c.merged_llr(&fit),
     })
 }
@@ -1069,12 +1067,8 @@ fn detect_on_modes(
                 100.0 * m.damping_ratio.unwrap_or(0.0)
             ),
         });
-        if let Some(MergedTest {
-            fit: f,
-            centre_hz,
-            llr: t,
-        }) = tested
-        {
+        if let Some(MergedTest { fit: f, llr: t }) = tested {
+            let centre_hz = m.frequency_hz;
             evidence.push(Evidence {
                 test: "merged-pair",
                 llr: t,
