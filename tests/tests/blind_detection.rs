@@ -12,6 +12,7 @@ use spanlab_model::{Labels, Unit};
 use spanlab_signal::SensorModel;
 use spanlab_workbench::analysis::{analyse, identify};
 use spanlab_workbench::analyze::{AnalyzeRequest, analyze, measured_run, run_identify};
+use spanlab_workbench::detection_set::{DetectionSetSpec, Outcome};
 use spanlab_workbench::load::LoadRequest;
 use spanlab_workbench::simulate::{TmdChoice, scenario_for};
 use spanlab_workbench::sweep::measure;
@@ -194,7 +195,7 @@ fn neither_footbridge_carries_a_tmd() {
 
 #[test]
 fn the_calibration_fit_recovers_a_known_logistic() {
-    use spanlab_workbench::detection_set::{Family, Outcome, calibrate};
+    use spanlab_workbench::detection_set::{Family, calibrate};
     // Labels drawn from σ(0.8·x − 0.5) by a fixed quasi-random sequence: the fit returns it.
     let (a, b) = (0.8, -0.5);
     let outcomes: Vec<Outcome> = (0..4000)
@@ -227,7 +228,6 @@ fn the_calibration_fit_recovers_a_known_logistic() {
 
 #[test]
 fn a_small_draw_of_the_development_set_keeps_bare_spans_bare() {
-    use spanlab_workbench::detection_set::DetectionSetSpec;
     let spec_path =
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../datasets/tmd-detection.toml");
     let mut spec = DetectionSetSpec::read(&spec_path).expect("spec");
@@ -262,52 +262,67 @@ fn a_small_draw_of_the_development_set_keeps_bare_spans_bare() {
     assert!(errors[errors.len() / 2] < 0.03, "{errors:?}");
 }
 
-#[test]
-fn light_tuned_tmds_whose_pair_merges_are_found_on_ambient_records_by_their_spectrum() {
-    use spanlab_workbench::detection_set::DetectionSetSpec;
-    // Ambient records of the development set's structures, 2-3 stations, no close mode: 12
-    // with a Den Hartog TMD of μ 0.5-1 % (a plateau SSI resolves as one damped mode or
-    // none) and 12 bare. Seed 5: not a draw anything was tuned on.
+/// `n` records with a Den Hartog TMD of μ in `mass_ratio` and `n` bare, of the
+/// development set's structures with 2-3 stations and no close mode, excited as
+/// `excitation_weights` says (ambient, hammer, crossing), drawn with `seed`.
+fn light_tuned_draws(
+    seed: u64,
+    excitation_weights: [f64; 3],
+    mass_ratio: [f64; 2],
+    n: usize,
+) -> (Vec<Outcome>, Vec<Outcome>) {
     let spec_path =
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../datasets/tmd-detection.toml");
     let mut spec = DetectionSetSpec::read(&spec_path).expect("spec");
-    spec.seed = 5;
+    spec.seed = seed;
     let r = &mut spec.ranges;
-    r.excitation_weights = [1.0, 0.0, 0.0];
+    r.excitation_weights = excitation_weights;
     r.stations = vec![2, 3];
-    r.mass_ratio = [0.005, 0.01];
+    r.mass_ratio = mass_ratio;
     r.tuning = [1.0, 1.0];
     r.damping_over_optimal = [1.0, 1.0];
     r.as_built_fraction = 0.0;
     r.close_mode_fraction = 0.0;
     let cfg = WorkspaceConfig::default();
     spec.ranges.tmd_fraction = 1.0;
-    let tmds = spec.evaluate(&cfg, 12).expect("draw");
+    let tmds = spec.evaluate(&cfg, n).expect("draw");
     spec.ranges.tmd_fraction = 0.0;
-    let bare = spec.evaluate(&cfg, 12).expect("draw");
-    let found = |o: &&spanlab_workbench::detection_set::Outcome| {
-        !o.undecided && o.verdict != Verdict::NoTmd
-    };
-    let by_spectrum = tmds
+    let bare = spec.evaluate(&cfg, n).expect("draw");
+    (tmds, bare)
+}
+
+/// The decision says a TMD acts.
+fn found(o: &&Outcome) -> bool {
+    !o.undecided && o.verdict != Verdict::NoTmd
+}
+
+/// The `merged-pair` test spoke for a TMD.
+fn by_spectrum(o: &&Outcome) -> bool {
+    o.evidence
         .iter()
-        .filter(found)
-        .filter(|o| {
-            o.evidence
-                .iter()
-                .any(|e| e.test == "merged-pair" && e.llr > 0.0)
-        })
-        .count();
+        .any(|e| e.test == "merged-pair" && e.llr > 0.0)
+}
+
+#[test]
+fn light_tuned_tmds_whose_pair_merges_are_found_on_ambient_records_by_their_spectrum() {
+    // Ambient records: 12 with a Den Hartog TMD of μ 0.5-1 % (a plateau SSI resolves as one
+    // damped mode or none) and 12 bare. Seed 5: not a draw anything was tuned on.
+    let (tmds, bare) = light_tuned_draws(5, [1.0, 0.0, 0.0], [0.005, 0.01], 12);
+    let hits_by_spectrum = tmds.iter().filter(found).filter(by_spectrum).count();
     let hits = tmds.iter().filter(found).count();
     let false_alarms = bare.iter().filter(found).count();
     eprintln!(
-        "{hits} of 12 light tuned TMDs found ({by_spectrum} by the spectrum test); \
+        "{hits} of 12 light tuned TMDs found ({hits_by_spectrum} by the spectrum test); \
          {false_alarms} of 12 bare spans called TMDs"
     );
     // Without the spectrum test 6 of these 12 are found (11 with it, 5 by it); the README's
     // limits table (seed 11) found 5 and 9 of 12 at the optimum for μ 0.005 and 0.01 before
     // it.
     assert!(hits >= 8, "{hits} of 12 found");
-    assert!(by_spectrum >= 4, "{by_spectrum} found by the spectrum test");
+    assert!(
+        hits_by_spectrum >= 4,
+        "{hits_by_spectrum} found by the spectrum test"
+    );
     assert!(
         false_alarms <= 1,
         "{false_alarms} of 12 bare spans called TMDs"
@@ -316,33 +331,9 @@ fn light_tuned_tmds_whose_pair_merges_are_found_on_ambient_records_by_their_spec
 
 #[test]
 fn light_tuned_tmds_whose_pair_merges_are_found_on_hammer_tests_by_their_decays_spectrum() {
-    use spanlab_workbench::detection_set::{DetectionSetSpec, Outcome};
-    // Hammer tests (10-30 s) of the development set's structures, 2-3 stations, no close
-    // mode: 16 with a Den Hartog TMD of μ 0.5-2 % and 16 bare. Seed 6: not a draw anything
-    // was tuned on.
-    let spec_path =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../datasets/tmd-detection.toml");
-    let mut spec = DetectionSetSpec::read(&spec_path).expect("spec");
-    spec.seed = 6;
-    let r = &mut spec.ranges;
-    r.excitation_weights = [0.0, 1.0, 0.0];
-    r.stations = vec![2, 3];
-    r.mass_ratio = [0.005, 0.02];
-    r.tuning = [1.0, 1.0];
-    r.damping_over_optimal = [1.0, 1.0];
-    r.as_built_fraction = 0.0;
-    r.close_mode_fraction = 0.0;
-    let cfg = WorkspaceConfig::default();
-    spec.ranges.tmd_fraction = 1.0;
-    let tmds = spec.evaluate(&cfg, 16).expect("draw");
-    spec.ranges.tmd_fraction = 0.0;
-    let bare = spec.evaluate(&cfg, 16).expect("draw");
-    let found = |o: &&Outcome| !o.undecided && o.verdict != Verdict::NoTmd;
-    let by_spectrum = |o: &&Outcome| {
-        o.evidence
-            .iter()
-            .any(|e| e.test == "merged-pair" && e.llr > 0.0)
-    };
+    // Hammer tests (10-30 s): 16 with a Den Hartog TMD of μ 0.5-2 % and 16 bare. Seed 6:
+    // not a draw anything was tuned on.
+    let (tmds, bare) = light_tuned_draws(6, [0.0, 1.0, 0.0], [0.005, 0.02], 16);
     let hits = tmds.iter().filter(found).count();
     let hits_by_spectrum = tmds.iter().filter(found).filter(by_spectrum).count();
     let false_alarms = bare.iter().filter(found).count();

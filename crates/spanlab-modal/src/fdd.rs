@@ -15,7 +15,10 @@
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use spanlab_signal::{PeakOptions, WelchConfig, Window, cross_spectral_matrix_thinned, find_peaks};
+use spanlab_signal::{
+    PeakOptions, WelchConfig, Window, cross_spectral_matrix, cross_spectral_matrix_thinned,
+    find_peaks,
+};
 
 use crate::error::ModalError;
 use crate::mac::{C64, mac};
@@ -212,7 +215,7 @@ pub fn free_decay_spectrum(
     fs_hz: f64,
 ) -> Result<SingularSpectrum, ModalError> {
     let n = channels.first().map_or(0, |c| c.len());
-    let csd = cross_spectral_matrix_thinned(
+    let csd = cross_spectral_matrix(
         channels,
         fs_hz,
         &WelchConfig {
@@ -222,7 +225,6 @@ pub fn free_decay_spectrum(
             nfft: Some(n),
             ..WelchConfig::default()
         },
-        None,
     )?;
     decompose(csd, channels.len(), n, fs_hz / n.max(1) as f64, 1)
 }
