@@ -117,58 +117,131 @@ fn profiled_nll(lines: &Lines, shape: &Shape) -> Option<f64> {
             (lines.p[a] + lines.p[k] + lines.p[b]) / 3.0
         })
         .collect();
-    let floor = PROFILE_FLOOR * lines.p.iter().sum::<f64>() / n.max(1) as f64;
+    let mean = lines.p.iter().sum::<f64>() / n.max(1) as f64;
+    let floor = PROFILE_FLOOR * mean;
+    let (power, real, x, p) = (
+        &shape.power[..n],
+        &shape.real[..n],
+        &lines.x[..n],
+        &lines.p[..n],
+    );
     let mut best: Option<f64> = None;
     for iteration in 0..PROFILE_ITERATIONS {
         // The likelihood (a logarithm a line) is taken at the last two iterations only.
         let scored = iteration + 2 >= PROFILE_ITERATIONS;
-        let mut ata = Matrix4::<f64>::zeros();
-        let mut atb = Vector4::<f64>::zeros();
-        let rows = || (0..n).map(|k| Vector4::new(shape.power[k], shape.real[k], 1.0, lines.x[k]));
-        // The normal equations' upper triangle, mirrored after.
-        for ((row, m), p) in rows().zip(&model).zip(&lines.p) {
-            let w = 1.0 / (m * m);
-            for i in 0..4 {
-                let wi = w * row[i];
-                for j in i..4 {
-                    ata[(i, j)] += wi * row[j];
-                }
-                atb[i] += wi * p;
-            }
+        // The normal equations' upper triangle, in scalars (the regressors are |H|², Re H,
+        // 1 and x; the products with the constant 1 are exact and left out).
+        let [mut a00, mut a01, mut a02, mut a03] = [0.0f64; 4];
+        let [mut a11, mut a12, mut a13, mut a22, mut a23, mut a33] = [0.0f64; 6];
+        let [mut b0, mut b1, mut b2, mut b3] = [0.0f64; 4];
+        for k in 0..n {
+            let (r0, r1, r3) = (power[k], real[k], x[k]);
+            let w = 1.0 / (model[k] * model[k]);
+            let (w0, w1, w3) = (w * r0, w * r1, w * r3);
+            a00 += w0 * r0;
+            a01 += w0 * r1;
+            a02 += w0;
+            a03 += w0 * r3;
+            a11 += w1 * r1;
+            a12 += w1;
+            a13 += w1 * r3;
+            a22 += w;
+            a23 += w * r3;
+            a33 += w3 * r3;
+            b0 += w0 * p[k];
+            b1 += w1 * p[k];
+            b2 += w * p[k];
+            b3 += w3 * p[k];
         }
-        for i in 1..4 {
-            for j in 0..i {
-                ata[(i, j)] = ata[(j, i)];
-            }
-        }
-        let Some(beta) = ata.lu().solve(&atb) else {
+        let ata = Matrix4::new(
+            a00, a01, a02, a03, a01, a11, a12, a13, a02, a12, a22, a23, a03, a13, a23, a33,
+        );
+        let Some(beta) = ata.lu().solve(&Vector4::new(b0, b1, b2, b3)) else {
             break;
         };
         if beta[0].is_nan() || beta[0] <= 0.0 {
             break;
         }
         let mut nll = 0.0;
-        for ((row, m), p) in rows().zip(model.iter_mut()).zip(&lines.p) {
+        let mut logs = LogSum::new(mean);
+        for k in 0..n {
             // A line the linear fit drives to or below 0 is held at a floor: its weight
             // stays finite and the likelihood charges the misfit (P̂ / floor), so the cost
             // surface has no holes that one model could fall into and the other not.
-            let v = row.dot(&beta);
+            // (Summed in the order nalgebra's four-element dot product uses.)
+            let v = (power[k] * beta[0] + beta[2]) + (real[k] * beta[1] + x[k] * beta[3]);
             let v = if v > floor { v } else { floor };
-            *m = v;
+            model[k] = v;
             if scored {
-                nll += p / v + v.ln();
+                nll += p[k] / v;
+                logs.add(v);
             }
         }
         if !scored {
             continue;
         }
-        let nll = lines.degrees * nll;
+        let nll = lines.degrees * (nll + logs.total());
         if best.is_some_and(|b| nll >= b - 1e-9 * b.abs()) {
             return best.map(|b| b.min(nll));
         }
         best = Some(nll);
     }
     best
+}
+
+/// Σ ln vₖ of positive values near a scale s, as n ln s + Σ ln Πⱼ (vⱼ/s) over blocks of
+/// [`LOG_BLOCK`] values: one logarithm a block instead of one a value. A block whose
+/// product leaves the normal range of f64 is summed value by value.
+struct LogSum {
+    inv_scale: f64,
+    ln_scale: f64,
+    block: [f64; LOG_BLOCK],
+    filled: usize,
+    values: usize,
+    sum: f64,
+}
+
+/// Values a [`LogSum`] multiplies before it takes a logarithm: the profile holds them at or
+/// above 10⁻⁶ of the lines' mean, so eight stay far inside f64's range.
+const LOG_BLOCK: usize = 8;
+
+impl LogSum {
+    fn new(scale: f64) -> Self {
+        let scale = if scale.is_normal() { scale.abs() } else { 1.0 };
+        Self {
+            inv_scale: 1.0 / scale,
+            ln_scale: scale.ln(),
+            block: [0.0; LOG_BLOCK],
+            filled: 0,
+            values: 0,
+            sum: 0.0,
+        }
+    }
+
+    fn add(&mut self, v: f64) {
+        self.block[self.filled] = v * self.inv_scale;
+        self.filled += 1;
+        self.values += 1;
+        if self.filled == LOG_BLOCK {
+            self.flush();
+        }
+    }
+
+    fn flush(&mut self) {
+        let block = &self.block[..self.filled];
+        let product: f64 = block.iter().product();
+        self.sum += if product.is_normal() {
+            product.ln()
+        } else {
+            block.iter().map(|v| v.ln()).sum()
+        };
+        self.filled = 0;
+    }
+
+    fn total(mut self) -> f64 {
+        self.flush();
+        self.sum + self.values as f64 * self.ln_scale
+    }
 }
 
 /// A parameter held in (lo, hi) through a logistic map of an unbounded one.
@@ -456,13 +529,40 @@ pub fn fit_merged_pair(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rand::SeedableRng;
+    use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
     use rand_distr::{Distribution, Gamma};
     use spanlab_modal::C64;
 
     const K: f64 = 40.0;
     const DF_HZ: f64 = 0.0625;
+
+    /// The blocked sum of logarithms equals the sum of the values' own logarithms: values
+    /// spread over twelve decades about the scale, a partial last block, and blocks whose
+    /// product overflows or underflows f64 (summed value by value).
+    #[test]
+    fn the_blocked_log_sum_is_the_sum_of_logs() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let scale = 3.7e-9;
+        for n in [0usize, 1, 7, 8, 9, 61, 130] {
+            let v: Vec<f64> = (0..n)
+                .map(|_| scale * 10f64.powf(rng.random_range(-6.0..6.0)))
+                .collect();
+            let mut s = LogSum::new(scale);
+            v.iter().for_each(|&x| s.add(x));
+            let want: f64 = v.iter().map(|x| x.ln()).sum();
+            assert!(
+                (s.total() - want).abs() <= 1e-12 * want.abs().max(1.0),
+                "n {n}"
+            );
+        }
+        for x in [1e200, 1e-200] {
+            let mut s = LogSum::new(1.0);
+            (0..8).for_each(|_| s.add(x));
+            let want = 8.0 * f64::ln(x);
+            assert!((s.total() - want).abs() <= 1e-12 * want.abs(), "{x}");
+        }
+    }
 
     /// The structure's acceleration per unit force from the 2×2 equations of motion
     /// (M, C, K of structure + TMD, solved directly), |ẍ_s|².
