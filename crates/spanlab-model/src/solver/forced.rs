@@ -55,7 +55,7 @@ impl Step {
 /// 0 < j < s and G_s = Γ₁ (the single step x ← Φ x + (Γ₀ − Γ₁) u₀ + Γ₁ u₁, composed).
 struct Composite {
     phi: Vec<f64>,
-    /// `[node][state][input]`.
+    /// `[state][node][input]`: each state's row over all the nodes' inputs, contiguous.
     g: Vec<f64>,
     nodes: usize,
 }
@@ -73,9 +73,15 @@ impl Composite {
             g[j] = if j == 0 { &power * &a } else { &power * &mid };
             power = &power * &d.phi;
         }
+        let (ns, p) = (b.nrows(), b.ncols());
         Self {
             phi: rows(&power),
-            g: g.iter().flat_map(rows).collect(),
+            g: (0..ns)
+                .flat_map(|i| {
+                    let g = &g;
+                    (0..=sub).flat_map(move |j| (0..p).map(move |c| g[j][(i, c)]))
+                })
+                .collect(),
             nodes: sub + 1,
         }
     }
@@ -84,17 +90,21 @@ impl Composite {
     #[inline]
     fn apply(&self, x: &mut [f64], next: &mut [f64], u: &[f64]) {
         let ns = x.len();
-        let p = u.len() / self.nodes;
+        let m = u.len();
+        let p = m / self.nodes;
         for i in 0..ns {
             let row = &self.phi[i * ns..(i + 1) * ns];
             let mut acc: f64 = row.iter().zip(x.iter()).map(|(r, v)| r * v).sum();
-            for j in 0..self.nodes {
-                let g = &self.g[(j * ns + i) * p..(j * ns + i + 1) * p];
-                acc += g
-                    .iter()
-                    .zip(&u[j * p..(j + 1) * p])
-                    .map(|(a, b)| a * b)
-                    .sum::<f64>();
+            let g = &self.g[i * m..(i + 1) * m];
+            if p == 2 {
+                // Two forces (the field sets' case), unrolled: node by node, the same sums.
+                for (gj, uj) in g.chunks_exact(2).zip(u.chunks_exact(2)) {
+                    acc += gj[0] * uj[0] + gj[1] * uj[1];
+                }
+            } else {
+                for (gj, uj) in g.chunks_exact(p).zip(u.chunks_exact(p)) {
+                    acc += gj.iter().zip(uj).map(|(a, b)| a * b).sum::<f64>();
+                }
             }
             next[i] = acc;
         }
