@@ -291,7 +291,8 @@ fn plateau(structure: &[&ChannelAnalysis], f0_hz: f64) -> Option<Plateau> {
 /// (relative errors). A TMD's merged pair is flatter on top and steeper on the skirts than
 /// any single mode: its misfit is larger.
 fn single_mode_fit(f: &[f64], s: &[f64], peak_hz: f64) -> Option<SingleMode> {
-    let mut best: Option<(f64, SingleMode)> = None;
+    // The best point: its misfit, its sum of squared log ratios, the mode.
+    let mut best: Option<(f64, f64, SingleMode)> = None;
     // One buffer for the shape at every grid point; the spectrum's logarithms once.
     let mut g = vec![0.0; f.len()];
     let ln_s: Vec<f64> = s.iter().map(|v| v.max(f64::MIN_POSITIVE).ln()).collect();
@@ -327,16 +328,26 @@ fn single_mode_fit(f: &[f64], s: &[f64], peak_hz: f64) -> Option<SingleMode> {
                 floor = 0.0;
                 amp = (gs / gg).max(0.0);
             }
-            let misfit = db_per_neper
-                * (g.iter()
-                    .zip(&ln_s)
-                    .map(|(gk, lk)| ((amp * gk + floor).max(f64::MIN_POSITIVE).ln() - lk).powi(2))
-                    .sum::<f64>()
-                    / g.len() as f64)
-                    .sqrt();
-            if best.as_ref().is_none_or(|(m, _)| misfit < *m) {
+            // The squared log misfit, line by line; a point whose partial sum already
+            // exceeds the best point's whole sum cannot win (the terms are not negative),
+            // and is left there.
+            let mut sum = 0.0f64;
+            let mut beaten = false;
+            for (gk, lk) in g.iter().zip(&ln_s) {
+                sum += ((amp * gk + floor).max(f64::MIN_POSITIVE).ln() - lk).powi(2);
+                if best.as_ref().is_some_and(|(_, b, _)| sum > *b) {
+                    beaten = true;
+                    break;
+                }
+            }
+            if beaten {
+                continue;
+            }
+            let misfit = db_per_neper * (sum / g.len() as f64).sqrt();
+            if best.as_ref().is_none_or(|(m, _, _)| misfit < *m) {
                 best = Some((
                     misfit,
+                    sum,
                     SingleMode {
                         frequency_hz: fn_hz,
                         damping_ratio: xi,
@@ -346,7 +357,7 @@ fn single_mode_fit(f: &[f64], s: &[f64], peak_hz: f64) -> Option<SingleMode> {
             }
         }
     }
-    best.map(|(_, m)| m)
+    best.map(|(_, _, m)| m)
 }
 
 /// A lone mode's acceleration response squared under white force, r⁴/((1 − r²)² + (2ξr)²),
