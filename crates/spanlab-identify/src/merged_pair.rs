@@ -117,8 +117,9 @@ fn profiled_nll(lines: &Lines, shape: &Shape) -> Option<f64> {
             (lines.p[a] + lines.p[k] + lines.p[b]) / 3.0
         })
         .collect();
-    let mean = lines.p.iter().sum::<f64>() / n.max(1) as f64;
-    let floor = PROFILE_FLOOR * mean;
+    let total = lines.p.iter().sum::<f64>();
+    let floor = PROFILE_FLOOR * total / n.max(1) as f64;
+    let mean = total / n.max(1) as f64;
     let (power, real, x, p) = (
         &shape.power[..n],
         &shape.real[..n],
@@ -162,7 +163,8 @@ fn profiled_nll(lines: &Lines, shape: &Shape) -> Option<f64> {
         if beta[0].is_nan() || beta[0] <= 0.0 {
             break;
         }
-        let mut nll = 0.0;
+        // Σ P̂/P and Σ ln P (P̂ the lines, P the model), in the scored iterations.
+        let mut ratios = 0.0;
         let mut logs = LogSum::new(mean);
         for k in 0..n {
             // A line the linear fit drives to or below 0 is held at a floor: its weight
@@ -173,14 +175,14 @@ fn profiled_nll(lines: &Lines, shape: &Shape) -> Option<f64> {
             let v = if v > floor { v } else { floor };
             model[k] = v;
             if scored {
-                nll += p[k] / v;
+                ratios += p[k] / v;
                 logs.add(v);
             }
         }
         if !scored {
             continue;
         }
-        let nll = lines.degrees * (nll + logs.total());
+        let nll = lines.degrees * (ratios + logs.total());
         if best.is_some_and(|b| nll >= b - 1e-9 * b.abs()) {
             return best.map(|b| b.min(nll));
         }
@@ -197,12 +199,13 @@ struct LogSum {
     ln_scale: f64,
     block: [f64; LOG_BLOCK],
     filled: usize,
-    values: usize,
+    count: usize,
     sum: f64,
 }
 
-/// Values a [`LogSum`] multiplies before it takes a logarithm: the profile holds them at or
-/// above 10⁻⁶ of the lines' mean, so eight stay far inside f64's range.
+/// Values a [`LogSum`] multiplies before it takes a logarithm. The profile holds them at or
+/// above 10⁻⁶ of the lines' mean, so a block cannot underflow; one that overflows is
+/// summed value by value.
 const LOG_BLOCK: usize = 8;
 
 impl LogSum {
@@ -213,7 +216,7 @@ impl LogSum {
             ln_scale: scale.ln(),
             block: [0.0; LOG_BLOCK],
             filled: 0,
-            values: 0,
+            count: 0,
             sum: 0.0,
         }
     }
@@ -221,7 +224,7 @@ impl LogSum {
     fn add(&mut self, v: f64) {
         self.block[self.filled] = v * self.inv_scale;
         self.filled += 1;
-        self.values += 1;
+        self.count += 1;
         if self.filled == LOG_BLOCK {
             self.flush();
         }
@@ -240,7 +243,7 @@ impl LogSum {
 
     fn total(mut self) -> f64 {
         self.flush();
-        self.sum + self.values as f64 * self.ln_scale
+        self.sum + self.count as f64 * self.ln_scale
     }
 }
 

@@ -65,12 +65,12 @@ impl Composite {
         let a = &d.gamma0 - &d.gamma1;
         let b = &d.gamma1;
         let mid = &d.phi * b + &a;
-        let mut g = vec![b.clone(); sub + 1];
+        let mut per_node = vec![b.clone(); sub + 1];
         let mut power = d.phi.clone_owned();
         power.fill_with_identity();
         for j in (0..sub).rev() {
             // power = Φ^(sub−1−j)
-            g[j] = if j == 0 { &power * &a } else { &power * &mid };
+            per_node[j] = if j == 0 { &power * &a } else { &power * &mid };
             power = &power * &d.phi;
         }
         let (ns, p) = (b.nrows(), b.ncols());
@@ -78,8 +78,8 @@ impl Composite {
             phi: rows(&power),
             g: (0..ns)
                 .flat_map(|i| {
-                    let g = &g;
-                    (0..=sub).flat_map(move |j| (0..p).map(move |c| g[j][(i, c)]))
+                    let per_node = &per_node;
+                    (0..=sub).flat_map(move |j| (0..p).map(move |c| per_node[j][(i, c)]))
                 })
                 .collect(),
             nodes: sub + 1,
@@ -285,7 +285,8 @@ mod tests {
     use super::*;
 
     /// The composite of four steps against the four steps taken one by one (the naive
-    /// reference), on a two-dof structure with two inputs and a random input at the nodes.
+    /// reference), on a two-dof structure with one, two (the unrolled case) and three
+    /// inputs and a random input at the nodes.
     #[test]
     fn a_composite_step_is_its_steps_taken_one_by_one() {
         let (m, c, k) = (
@@ -293,10 +294,7 @@ mod tests {
             [0.4, -0.1, -0.1, 0.2],
             [900.0, -300.0, -300.0, 500.0],
         );
-        let b = [1.0, 0.5, -0.2, 1.0];
-        let lti = Lti::new(2, &m, &c, &k, &b, 2).expect("lti");
-        let d = lti.discretize(1.0 / 512.0);
-        let (single, whole) = (Step::of(&d), Composite::of(&d, 4));
+        let b_all = [1.0, 0.5, -0.2, 1.0, 0.3, -0.7];
         let mut seed = 7u64;
         let mut draw = || {
             seed = seed
@@ -304,22 +302,31 @@ mod tests {
                 .wrapping_add(1442695040888963407);
             (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
-        let nodes: Vec<f64> = (0..10).map(|_| 100.0 * draw()).collect();
-        let x0: Vec<f64> = (0..4).map(|_| draw()).collect();
-        let (mut x, mut next) = (x0.clone(), vec![0.0; 4]);
-        for j in 0..4 {
-            single.apply(
-                &mut x,
-                &mut next,
-                &nodes[2 * j..2 * j + 2],
-                &nodes[2 * j + 2..2 * j + 4],
-            );
-        }
-        let mut y = x0;
-        whole.apply(&mut y, &mut next, &nodes);
-        let scale = x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        for (a, b) in x.iter().zip(&y) {
-            assert!((a - b).abs() <= 1e-12 * scale, "{x:?} against {y:?}");
+        for p in 1..=3 {
+            // B is 2 × p, row-major.
+            let b: Vec<f64> = (0..2)
+                .flat_map(|i| (0..p).map(move |j| b_all[i * 3 + j]))
+                .collect();
+            let lti = Lti::new(2, &m, &c, &k, &b, p).expect("lti");
+            let d = lti.discretize(1.0 / 512.0);
+            let (single, whole) = (Step::of(&d), Composite::of(&d, 4));
+            let nodes: Vec<f64> = (0..5 * p).map(|_| 100.0 * draw()).collect();
+            let x0: Vec<f64> = (0..4).map(|_| draw()).collect();
+            let (mut x, mut next) = (x0.clone(), vec![0.0; 4]);
+            for j in 0..4 {
+                single.apply(
+                    &mut x,
+                    &mut next,
+                    &nodes[p * j..p * (j + 1)],
+                    &nodes[p * (j + 1)..p * (j + 2)],
+                );
+            }
+            let mut y = x0;
+            whole.apply(&mut y, &mut next, &nodes);
+            let scale = x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            for (a, b) in x.iter().zip(&y) {
+                assert!((a - b).abs() <= 1e-12 * scale, "p {p}: {x:?} against {y:?}");
+            }
         }
     }
 }
