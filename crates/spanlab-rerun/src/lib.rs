@@ -10,7 +10,7 @@
 //! | `{run}/structure/tmds/{name}/{mass, spring}` | each TMD hanging under the beam | `Boxes3D`, `LineStrips3D` |
 //! | `{run}/structure/stations` | the sensor stations on the beam | `Points3D` |
 //! | `{run}/sensors/{channel}` | acceleration in m/s² | `Scalars` |
-//! | `{run}/spectra/{channel}/spectrogram` | colour-mapped STFT, axes in its `axes` document and `ticks` | `Image` |
+//! | `{run}/spectra/{channel}/spectrogram` | colour-mapped STFT, axes in its `axes` document, tick labels in `ticks` and tick marks in `ticks/marks` | `Image` |
 //! | `{run}/spectra/{channel}/spectrogram/{ridges, model_trace, cursor}` | overlays | `LineStrips2D` |
 //! | `{run}/spectra/{channel}/psd` | Welch PSD, dB re peak − 80 dB, against Hz | `BarChart` |
 //! | `{run}/frequencies/{channel}/ridge_{k}`, `{run}/frequencies/model/track_{k}` | Hz over time | `Scalars` |

@@ -45,29 +45,74 @@ pub(crate) fn log_axes(
             .with_colors([palette::GRID])
             .with_radii([0.15f32]),
     )?;
-    let mut pos = Vec::new();
-    let mut lab = Vec::new();
     let (lo, hi) = a.x_range;
-    let step = tick_step(hi - lo);
+    let step = tick_step(X_TICK_SPAN * (hi - lo));
+    let mut x_ticks = Vec::new();
     let mut x = (lo / step).ceil() * step;
     while x <= hi + 1e-9 {
-        pos.push([a.x(x), h + 4.0]);
-        lab.push(x_label(x));
+        x_ticks.push((a.x(x), x_label(x)));
         x += step;
     }
     let (y0, y1) = a.y_range;
     let step = tick_step(y1 - y0);
+    let mut y_ticks = Vec::new();
     let mut y = (y0 / step).ceil() * step;
     while y <= y1 + 1e-9 {
-        pos.push([-7.0, a.y(y)]);
-        lab.push(y_label(y));
+        y_ticks.push((a.y(y), y_label(y)));
         y += step;
     }
+    log_ticks(rec, &format!("{d}/ticks"), (w, h), &x_ticks, &y_ticks)
+}
+
+/// A frame's x ticks are the round step of [`tick_step`] for this many times the x range
+/// (about 4 ticks instead of 6): labels of a few characters with a unit ("12 Hz") would
+/// otherwise touch in a panel a third of the window wide.
+const X_TICK_SPAN: f64 = 1.5;
+
+/// Tick marks' length, as a fraction of the frame's height.
+const TICK_LENGTH: f32 = 0.03;
+/// Rerun draws a point's label centred below the point, its middle about 13 UI points
+/// under it whatever the zoom: a y label is anchored this fraction of the frame's height
+/// above its tick, which puts its middle within a few points of the tick in the default
+/// layout's panels (a frame 120–350 points tall); its tick mark shows the exact height at
+/// any zoom…
+const Y_LABEL_LIFT: f32 = 0.06;
+/// …and this fraction of the frame's width left of it, so that it clears the frame.
+const Y_LABEL_LEFT: f32 = 0.09;
+
+/// Logs tick marks at the exact positions of `x_ticks` (scene x, along the bottom edge of a
+/// `w` × `h` frame, y down) and `y_ticks` (scene y, along its left edge) under
+/// `{path}/marks`, and their labels under `path`: x labels centred below their marks, y
+/// labels left of theirs (see [`Y_LABEL_LIFT`]).
+pub(crate) fn log_ticks(
+    rec: &RecordingStream,
+    path: &str,
+    (w, h): (f32, f32),
+    x_ticks: &[(f32, String)],
+    y_ticks: &[(f32, String)],
+) -> Result<(), RerunError> {
+    let len = TICK_LENGTH * h;
+    let marks = x_ticks
+        .iter()
+        .map(|(x, _)| [[*x, h], [*x, h + len]])
+        .chain(y_ticks.iter().map(|(y, _)| [[-len, *y], [0.0, *y]]));
     rec.log_static(
-        format!("{d}/ticks"),
+        format!("{path}/marks"),
+        &LineStrips2D::new(marks)
+            .with_colors([palette::TEXT])
+            .with_radii([rerun::components::Radius::new_ui_points(1.0)]),
+    )?;
+    let pos = x_ticks.iter().map(|(x, _)| [*x, h + len]).chain(
+        y_ticks
+            .iter()
+            .map(|(y, _)| [-len - Y_LABEL_LEFT * w, *y - Y_LABEL_LIFT * h]),
+    );
+    let lab = x_ticks.iter().chain(y_ticks).map(|(_, l)| l.clone());
+    rec.log_static(
+        path,
         &Points2D::new(pos)
             .with_labels(lab)
-            .with_radii([0.4f32])
+            .with_radii([0.0f32])
             .with_colors([palette::TEXT])
             .with_show_labels(true),
     )?;

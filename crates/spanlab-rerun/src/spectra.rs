@@ -9,9 +9,7 @@
 //! 10·log₁₀(P / P_peak) + 80 dB per Welch bin (0 is 80 dB below the channel's peak), against
 //! frequency in Hz.
 
-use rerun::{
-    BarChart, Color, Image, LineStrips2D, Points2D, RecordingStream, TextDocument, TimeColumn,
-};
+use rerun::{BarChart, Color, Image, LineStrips2D, RecordingStream, TextDocument, TimeColumn};
 use spanlab_identify::ChannelAnalysis;
 
 use crate::{RerunError, TIMELINE, palette};
@@ -221,31 +219,27 @@ fn log_spectrogram_axes(
     let t_end = s.times_s[frames - 1];
     let dt_tick = tick_step(t_end - s.times_s[0] + hop);
     let df_tick = tick_step((rows - 1) as f64 * df) * if stretch < 3 { 2.0 } else { 1.0 };
-    let mut tick_pos = Vec::new();
-    let mut tick_lab = Vec::new();
+    let mut x_ticks = Vec::new();
     let mut t = 0.0;
     while t <= t_end + 1e-9 {
         if t >= s.times_s[0] - 0.5 * hop {
-            tick_pos.push([map.x(t), map.height() + 4.0]);
-            tick_lab.push(format!("{t:.0} s"));
+            x_ticks.push((map.x(t), format!("{t:.0} s")));
         }
         t += dt_tick;
     }
+    let mut y_ticks = Vec::new();
     let mut f = 0.0;
     while f <= (rows - 1) as f64 * df + 1e-9 {
-        tick_pos.push([-6.0, map.y(f)]);
-        tick_lab.push(format!("{f:.0} Hz"));
+        y_ticks.push((map.y(f), format!("{f:.0} Hz")));
         f += df_tick;
     }
-    rec.log_static(
-        format!("{base}/spectrogram/ticks"),
-        &Points2D::new(tick_pos)
-            .with_labels(tick_lab)
-            .with_radii([0.35f32])
-            .with_colors([palette::TEXT])
-            .with_show_labels(true),
-    )?;
-    Ok(())
+    crate::plot2d::log_ticks(
+        rec,
+        &format!("{base}/spectrogram/ticks"),
+        (frames as f32, map.height()),
+        &x_ticks,
+        &y_ticks,
+    )
 }
 
 /// The ridges and model tracks over the image, and the time cursor (one line per frame).
