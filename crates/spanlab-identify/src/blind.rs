@@ -359,6 +359,19 @@ impl DetectionCriteria {
     fn probability(&self, llr: f64) -> f64 {
         logistic(self.calibration_slope * llr + self.calibration_offset)
     }
+
+    /// The merged-pair test's evidence: the statistic times `merged_llr_scale`, clamped to
+    /// [0, `merged_llr_limit`]; 0 when two stations or more see different shapes at the
+    /// fitted pair's modes.
+    fn merged_llr(&self, f: &MergedPairFit) -> f64 {
+        if f.mac.is_some_and(|m| m < self.merged_min_mac) {
+            0.0
+        } else {
+            (self.merged_llr_scale * f.statistic)
+                .min(self.merged_llr_limit)
+                .max(0.0)
+        }
+    }
 }
 
 /// What the other modes say of the structural damping: the median damping of the modes
@@ -867,21 +880,6 @@ fn drifting_comb(modes: &[Mode], stations: usize, c: &DetectionCriteria) -> Opti
 struct MergedTest {
     fit: MergedPairFit,
     llr: f64,
-}
-
-impl DetectionCriteria {
-    /// The merged-pair test's evidence: the statistic times `merged_llr_scale`, clamped to
-    /// [0, `merged_llr_limit`]; 0 when two stations or more see different shapes at the
-    /// fitted pair's modes.
-    fn merged_llr(&self, f: &MergedPairFit) -> f64 {
-        if f.mac.is_some_and(|m| m < self.merged_min_mac) {
-            0.0
-        } else {
-            (self.merged_llr_scale * f.statistic)
-                .min(self.merged_llr_limit)
-                .max(0.0)
-        }
-    }
 }
 
 /// The merged-pair test about the lone mode `m` of `modes`, over the lines between its

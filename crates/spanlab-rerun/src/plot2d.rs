@@ -1,11 +1,11 @@
 //! Framed x–y plots in a 2D view: the stabilisation diagram's and the pair spectrum's frame,
 //! a box of [`FRAME_W`] × [`FRAME_H`] scene units (y down) with labelled ticks. (A
 //! time-series view would put the x quantity on a timeline, and the 0.36 Rust blueprint
-//! cannot set such a view's x range.)
+//! cannot set such a view's x range.) The module owns the 2D views' ticks: their round steps
+//! ([`tick_step`]) and their marks and labels ([`log_ticks`]), also the spectrogram's.
 
 use rerun::{LineStrips2D, Points2D, RecordingStream};
 
-use crate::spectra::tick_step;
 use crate::{RerunError, palette};
 
 /// Width and height of a frame, in scene units.
@@ -27,6 +27,26 @@ impl Axes {
     pub(crate) fn y(&self, v: f64) -> f32 {
         (FRAME_H * (1.0 - (v - self.y_range.0) / (self.y_range.1 - self.y_range.0))) as f32
     }
+}
+
+/// Round tick spacing for a span: 1, 2 or 5 × 10ᵏ giving 4 to 10 ticks.
+pub(crate) fn tick_step(span: f64) -> f64 {
+    if !(span.is_finite() && span > 0.0) {
+        return 1.0;
+    }
+    let raw = span / 6.0;
+    let decade = 10f64.powf(raw.log10().floor());
+    let m = raw / decade;
+    decade
+        * if m < 1.5 {
+            1.0
+        } else if m < 3.5 {
+            2.0
+        } else if m < 7.5 {
+            5.0
+        } else {
+            10.0
+        }
 }
 
 /// Logs the frame under `{d}/frame` and its round ticks, labelled by `x_label` and
@@ -117,4 +137,17 @@ pub(crate) fn log_ticks(
             .with_show_labels(true),
     )?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ticks_are_round() {
+        assert_eq!(tick_step(17.7), 2.0);
+        assert_eq!(tick_step(50.0), 10.0);
+        assert_eq!(tick_step(185.0), 20.0);
+        assert_eq!(tick_step(0.0), 1.0);
+    }
 }

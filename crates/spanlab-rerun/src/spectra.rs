@@ -12,6 +12,7 @@
 use rerun::{BarChart, Color, Image, LineStrips2D, RecordingStream, TextDocument, TimeColumn};
 use spanlab_identify::ChannelAnalysis;
 
+use crate::plot2d::{log_ticks, tick_step};
 use crate::{RerunError, TIMELINE, palette};
 
 /// Dynamic range of the spectrogram colours in dB.
@@ -75,26 +76,6 @@ impl PixelMap {
     fn height(&self) -> f32 {
         (self.rows * self.stretch) as f32
     }
-}
-
-/// Round tick spacing for a span: 1, 2 or 5 × 10ᵏ giving 4 to 10 ticks.
-pub(crate) fn tick_step(span: f64) -> f64 {
-    if !(span.is_finite() && span > 0.0) {
-        return 1.0;
-    }
-    let raw = span / 6.0;
-    let decade = 10f64.powf(raw.log10().floor());
-    let m = raw / decade;
-    decade
-        * if m < 1.5 {
-            1.0
-        } else if m < 3.5 {
-            2.0
-        } else if m < 7.5 {
-            5.0
-        } else {
-            10.0
-        }
 }
 
 /// Logs the spectral views of `a` under `{prefix}/spectra/{name}` and its ridges and the
@@ -233,7 +214,7 @@ fn log_spectrogram_axes(
         y_ticks.push((map.y(f), format!("{f:.0} Hz")));
         f += df_tick;
     }
-    crate::plot2d::log_ticks(
+    log_ticks(
         rec,
         &format!("{base}/spectrogram/ticks"),
         (frames as f32, map.height()),
@@ -372,14 +353,6 @@ fn log_track(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn ticks_are_round() {
-        assert_eq!(tick_step(17.7), 2.0);
-        assert_eq!(tick_step(50.0), 10.0);
-        assert_eq!(tick_step(185.0), 20.0);
-        assert_eq!(tick_step(0.0), 1.0);
-    }
 
     #[test]
     fn pixels_put_zero_hz_on_the_bottom_row() {
