@@ -262,6 +262,43 @@ fn a_small_draw_of_the_development_set_keeps_bare_spans_bare() {
     assert!(errors[errors.len() / 2] < 0.03, "{errors:?}");
 }
 
+#[test]
+fn a_mass_crossing_a_bare_span_is_not_read_as_a_tmd_pair() {
+    // 40 crossings of bare spans of the development set's structures, 2-3 stations, seed 7
+    // (not a draw anything was tuned on). The mass pulls the fundamental down towards
+    // mid-span and lets it back; SSI resolves the two ends of that drift as two modes of one
+    // shape. Before the drift test 8 of these 40 were called TMDs; now the drift test
+    // makes 6 of them undecided.
+    let spec_path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../datasets/tmd-detection.toml");
+    let mut spec = DetectionSetSpec::read(&spec_path).expect("spec");
+    spec.seed = 7;
+    let r = &mut spec.ranges;
+    r.tmd_fraction = 0.0;
+    r.excitation_weights = [0.0, 0.0, 1.0];
+    r.stations = vec![2, 3];
+    let outcomes = spec
+        .evaluate(&WorkspaceConfig::default(), 40)
+        .expect("draw");
+    let false_alarms = outcomes.iter().filter(found).count();
+    let took_turns: Vec<_> = outcomes
+        .iter()
+        .filter(|o| {
+            o.evidence
+                .iter()
+                .any(|e| e.test == "drift" && e.says.contains("take turns"))
+        })
+        .collect();
+    eprintln!(
+        "{false_alarms} of 40 bare crossings called TMDs; {} pairs took turns",
+        took_turns.len()
+    );
+    assert!(false_alarms <= 3, "{false_alarms} of 40 called TMDs");
+    assert!(took_turns.len() >= 4, "{} took turns", took_turns.len());
+    // A pair that took turns leaves the record undecided, at one half.
+    assert!(took_turns.iter().all(|o| o.undecided));
+}
+
 /// `n` records with a Den Hartog TMD of μ in `mass_ratio` and `n` bare, of the
 /// development set's structures with 2-3 stations and no close mode, excited as
 /// `excitation_weights` says (ambient, hammer, crossing), drawn with `seed`.

@@ -31,7 +31,9 @@
 //! whole-record DFT, [`crate::merged_pair`]; the statistic times
 //! `merged_llr_scale`, clamped to [0, `merged_llr_limit`]). Three or more modes of one shape
 //! within `comb_ratio` are one drifting mode (a
-//! mass on the span): the modal test is then undecided. The record's probability is
+//! mass on the span): the modal test is then undecided. So is a winning pair on an ambient
+//! record whose two modes take turns in it instead of ringing together ([`crate::drift`]):
+//! the two ends of one mode's drift. The record's probability is
 //! σ(a·LLR + b), with (a, b) fitted on the development draw of the labelled set
 //! (`datasets/tmd-detection.toml`, seed 1) and reported on another draw (seed 2).
 
@@ -42,6 +44,7 @@ use serde::Serialize;
 use spanlab_modal::{Excitation, ModalResult, Mode, SingularSpectrum, mac};
 
 use crate::detect::{invert_split, logistic};
+use crate::drift::{StructureSignals, pair_drift};
 use crate::merged_pair::{MergedPairFit, fit_merged_pair};
 use crate::two_dof::{PairPoles, TwoDof, den_hartog, invert_pair, structure_accelerance};
 
@@ -138,6 +141,16 @@ pub struct DetectionCriteria {
     /// where the shape check is not available, 8 called 7 more bare records TMDs for 3
     /// more TMDs found.
     pub merged_decay_degrees: f64,
+    /// The drift test of a winning pair on an ambient record ([`crate::drift`]): fewest
+    /// segments that resolve the pair…
+    pub drift_min_segments: usize,
+    /// …the trend's tail probability at most this…
+    pub drift_max_p_value: f64,
+    /// …and its turn (the lower mode's share rising from both ends of the record to
+    /// mid-record) at least this, nepers: then the pair is one mode that drifted. Chosen on
+    /// the development draw (seed 1): bare crossings' pairs turn by 4.7–14 nepers (21 of
+    /// 25), TMD pairs on ambient records by at most 0.7, free decays' by at most 3.2.
+    pub drift_min_turn_np: f64,
 }
 
 impl Default for DetectionCriteria {
@@ -181,6 +194,9 @@ impl Default for DetectionCriteria {
             merged_llr_scale: 0.5,
             merged_llr_limit: 6.0,
             merged_decay_degrees: 8.0,
+            drift_min_segments: 6,
+            drift_max_p_value: 0.05,
+            drift_min_turn_np: 4.0,
         }
     }
 }
@@ -747,19 +763,22 @@ pub struct PsdSplit {
 }
 
 /// The decision from a record's identified modes (ascending, with shapes at `stations`
-/// structure channels), with an optional prior on the bare fundamental. With a prior, the
+/// structure channels), with an optional prior on the bare fundamental. `signals`, the
+/// structure channels the modes came from, let a winning pair be checked for drift
+/// ([`crate::drift`]; None: not checked). With a prior, the
 /// PSD split test scored against it (`psd`) joins the evidence as the log-odds of its
 /// score, clamped to ±`psd_llr_limit`: on a crossing, where the mass on the span makes the
 /// record's modes drift and an optimal TMD's heavily damped branch escapes SSI, it is the
 /// test that sees the split.
 pub fn detect_tmd(
     modal: &ModalResult,
+    signals: Option<StructureSignals<'_>>,
     stations: usize,
     prior: Option<F0Prior>,
     psd: Option<PsdSplit>,
     c: &DetectionCriteria,
 ) -> TmdDecision {
-    let mut d = detect_on_modes(modal, stations, prior, c);
+    let mut d = detect_on_modes(modal, signals, stations, prior, c);
     let (Some(p), Some(split)) = (prior, psd) else {
         return d;
     };
@@ -922,6 +941,7 @@ fn merged_test(
 
 fn detect_on_modes(
     modal: &ModalResult,
+    signals: Option<StructureSignals<'_>>,
     stations: usize,
     prior: Option<F0Prior>,
     c: &DetectionCriteria,
@@ -1167,6 +1187,58 @@ fn detect_on_modes(
             merged_pair: merged,
             ..TmdDecision::undecided(String::new(), evidence)
         };
+    }
+    // A pair on a stationary record must ring together; one mode pulled down and let back
+    // by a mass on the span takes turns at the two frequencies.
+    let drift = signals
+        .filter(|_| modal.excitation == Excitation::Ambient)
+        .and_then(|s| {
+            pair_drift(
+                s,
+                lo_m.frequency_hz,
+                hi_m.frequency_hz,
+                c.drift_min_segments,
+            )
+        });
+    if let Some(dr) = drift {
+        let drifts = dr.p_value <= c.drift_max_p_value && dr.turn_np >= c.drift_min_turn_np;
+        evidence.push(Evidence {
+            test: "drift",
+            llr: 0.0,
+            says: format!(
+                "over {} segments of {:.1} s, ln(P₋/P₊) follows the clock with R² {:.2} (tail \
+                 probability {:.1e}), swinging {:.1} nepers, turning {:.1}{}",
+                dr.segments,
+                dr.segment_s,
+                dr.r_squared,
+                dr.p_value,
+                dr.swing_np,
+                dr.turn_np,
+                if drifts {
+                    ": the two modes take turns, one mode that drifted"
+                } else {
+                    ": they ring together"
+                }
+            ),
+        });
+        if drifts {
+            return TmdDecision {
+                pair_hz,
+                mac: b.mac,
+                merged_pair: merged,
+                ..TmdDecision::undecided(
+                    format!(
+                        "the modes drift: the pair {:.2} / {:.2} Hz takes turns in the record \
+                         instead of ringing together, as one mode does whose frequency changes \
+                         during the record (a mass on the span); the modes are not an LTI \
+                         system's, so the modal test cannot decide (give --f0-hz, or --trace on \
+                         the model's clock)",
+                        lo_m.frequency_hz, hi_m.frequency_hz
+                    ),
+                    evidence,
+                )
+            };
+        }
     }
     let reason = format!(
         "pair {:.2} / {:.2} Hz",

@@ -26,6 +26,7 @@
 mod analysis;
 pub mod blind;
 mod detect;
+pub mod drift;
 pub mod features;
 pub mod merged_pair;
 pub mod record_features;
@@ -40,6 +41,7 @@ pub use detect::{
     ChannelResult, ChannelSpectra, IdentifyConfig, IdentifyError, RecordResult, Split,
     identify_analysed, identify_channel, identify_record, identify_spectra, invert_split, logistic,
 };
+pub use drift::{PairDrift, StructureSignals, pair_drift};
 pub use features::{
     CHANNEL_SCHEMA, COLUMNS, FeatureRow, analysed_channel_features, channel_features,
     windowed_features,

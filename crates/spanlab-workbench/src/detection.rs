@@ -1,7 +1,9 @@
 //! The blind TMD decision of a run: the modes of its structure channels (the `[modal]`
 //! settings), then [`spanlab_identify::detect_tmd`] with the run's f0 prior, if any.
 
-use spanlab_identify::{DetectionCriteria, PsdSplit, RecordResult, TmdDecision, detect_tmd};
+use spanlab_identify::{
+    DetectionCriteria, PsdSplit, RecordResult, StructureSignals, TmdDecision, detect_tmd,
+};
 use spanlab_modal::ModalResult;
 
 use crate::config::WorkspaceConfig;
@@ -33,8 +35,17 @@ pub fn decide(run: &Run, modes: &ModalResult, psd: Option<&RecordResult>) -> Tmd
                 mass_ratio: c.split.mass_ratio_est,
             })
     });
+    let channels: Vec<&[f64]> = run
+        .record
+        .structure_channels()
+        .map(|c| c.samples.as_slice())
+        .collect();
     detect_tmd(
         modes,
+        Some(StructureSignals {
+            channels: &channels,
+            fs_hz: run.record.fs_hz,
+        }),
         stations,
         run.identify.prior,
         split,
