@@ -299,6 +299,31 @@ fn a_mass_crossing_a_bare_span_is_not_read_as_a_tmd_pair() {
     assert!(took_turns.iter().all(|o| o.undecided));
 }
 
+#[test]
+fn the_bands_edge_makes_no_pair_with_the_second_bending_mode() {
+    // 40 bare ambient records (60-120 s, 2-3 stations, seed 8, not tuned on) of spans with
+    // f1 of 11-12.5 Hz, whose second bending mode (4 f1) lies at 44-50 Hz, just under the
+    // default band's 50 Hz top. The sensors' anti-alias filter cuts the record off at 51 Hz,
+    // and SSI fits the cliff with a pole at 49-50 Hz in one record in ten: with the second
+    // bending mode it made a "pair" of one shape, and 2 of these 40 were called TMDs.
+    let spec_path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../datasets/tmd-detection.toml");
+    let mut spec = DetectionSetSpec::read(&spec_path).expect("spec");
+    spec.seed = 8;
+    let r = &mut spec.ranges;
+    r.tmd_fraction = 0.0;
+    r.excitation_weights = [1.0, 0.0, 0.0];
+    r.stations = vec![2, 3];
+    r.f1_hz = [11.0, 12.5];
+    r.close_mode_fraction = 0.0;
+    r.ambient_s = [60.0, 120.0];
+    let outcomes = spec
+        .evaluate(&WorkspaceConfig::default(), 40)
+        .expect("draw");
+    let false_alarms = outcomes.iter().filter(found).count();
+    assert!(false_alarms <= 1, "{false_alarms} of 40 called TMDs");
+}
+
 /// `n` records with a Den Hartog TMD of μ in `mass_ratio` and `n` bare, of the
 /// development set's structures with 2-3 stations and no close mode, excited as
 /// `excitation_weights` says (ambient, hammer, crossing), drawn with `seed`.

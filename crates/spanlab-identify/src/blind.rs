@@ -141,6 +141,12 @@ pub struct DetectionCriteria {
     /// where the shape check is not available, 8 called 7 more bare records TMDs for 3
     /// more TMDs found.
     pub merged_decay_degrees: f64,
+    /// Modes in this top fraction of the analysed band are not used. The development set's
+    /// sensors (an anti-alias filter at 0.8 of the Nyquist frequency, 51.2 Hz at 128 Hz)
+    /// put an SSI pole at 48.9–50 Hz, just under the default band's 50 Hz top, in one record
+    /// in ten (seed 1: 208 modes in 49–50 Hz against about 12 per hertz around it), and it
+    /// made pairs with the second bending mode.
+    pub band_edge_margin: f64,
     /// The drift test of a winning pair on an ambient record ([`crate::drift`]): fewest
     /// segments that resolve the pair…
     pub drift_min_segments: usize,
@@ -194,6 +200,7 @@ impl Default for DetectionCriteria {
             merged_llr_scale: 0.5,
             merged_llr_limit: 6.0,
             merged_decay_degrees: 8.0,
+            band_edge_margin: 0.03,
             drift_min_segments: 6,
             drift_max_p_value: 0.05,
             drift_min_turn_np: 4.0,
@@ -946,10 +953,14 @@ fn detect_on_modes(
     prior: Option<F0Prior>,
     c: &DetectionCriteria,
 ) -> TmdDecision {
+    // A mode at the band's top edge is the edge's: the record's content falls off a cliff
+    // just above it (an anti-alias filter's corner), which SSI fits with a pole.
+    let edge_hz = modal.band_hz.1 * (1.0 - c.band_edge_margin);
     let usable: Vec<Mode> = modal
         .modes
         .iter()
         .filter(|m| m.damping_ratio.is_some_and(|x| x > 0.0))
+        .filter(|m| m.frequency_hz <= edge_hz)
         .cloned()
         .collect();
     if usable.is_empty() {
