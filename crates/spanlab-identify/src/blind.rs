@@ -141,6 +141,11 @@ pub struct DetectionCriteria {
     /// where the shape check is not available, 8 called 7 more bare records TMDs for 3
     /// more TMDs found.
     pub merged_decay_degrees: f64,
+    /// The anti-resonance test ([`trough_llr`]): the observed trough between a pair's
+    /// peaks may stand this far above the two-DOF model's (or the floor), nepers…
+    pub trough_slack_np: f64,
+    /// …beyond it a Gaussian fall-off of this width, nepers.
+    pub trough_sigma_np: f64,
     /// Modes in this top fraction of the analysed band are not used. The development set's
     /// sensors (an anti-alias filter at 0.8 of the Nyquist frequency, 51.2 Hz at 128 Hz)
     /// put an SSI pole at 48.9–50 Hz, just under the default band's 50 Hz top, in one record
@@ -180,8 +185,8 @@ impl Default for DetectionCriteria {
             structure_damping_sigma: std::f64::consts::LN_2,
             // Fitted by `spanlab detection-set datasets/tmd-detection.toml --calibrate` on
             // the development draw (seed 1, 2000 records).
-            calibration_slope: 0.534,
-            calibration_offset: 0.411,
+            calibration_slope: 0.691,
+            calibration_offset: 0.672,
             tuning_tolerance: 0.05,
             damping_band: (0.6, 1.4),
             interval_draws: 200,
@@ -200,6 +205,8 @@ impl Default for DetectionCriteria {
             merged_llr_scale: 0.5,
             merged_llr_limit: 6.0,
             merged_decay_degrees: 8.0,
+            trough_slack_np: 0.5,
+            trough_sigma_np: 0.5,
             band_edge_margin: 0.03,
             drift_min_segments: 6,
             drift_max_p_value: 0.05,
@@ -499,6 +506,63 @@ fn spectrum_llr(
     ))
 }
 
+/// The anti-resonance test: between its two peaks a TMD pair's structure response dips to
+/// the anti-resonance at f_t, whatever the force's distribution (the TMD holds the
+/// structure's mode there, only its damping fills the dip); two natural modes under
+/// distributed force add their responses' powers and dip far less. The observed trough,
+/// the least √s₁ more than two resolution cells from both peaks, relative to the peaks'
+/// geometric mean, is held against the inverted two-DOF model's (the least |A| over the
+/// same lines relative to |A(f₋)||A(f₊)|'s root), or against √s₂ at the trough where that
+/// is higher (the noise and the other modes: a dip is not seen below them). A trough
+/// shallower than that by more than `trough_slack_np` costs a Gaussian fall-off of width
+/// `trough_sigma_np` (nepers); a deeper one costs nothing. Two or more stations only (s₂ is
+/// the floor); None when the peaks leave no lines between them.
+fn trough_llr(
+    sp: &SingularSpectrum,
+    poles: &PairPoles,
+    sys: &TwoDof,
+    stations: usize,
+    c: &DetectionCriteria,
+) -> Option<(f64, String)> {
+    let (s1, s2) = (sp.values.first()?, sp.values.get(1)?);
+    if stations < 2 {
+        return None;
+    }
+    let lo = amplitude_at(sp, poles.f_low_hz)?;
+    let hi = amplitude_at(sp, poles.f_high_hz)?;
+    let guard = 2.0 * sp.resolution_hz;
+    let (a, b) = (poles.f_low_hz + guard, poles.f_high_hz - guard);
+    let lines: Vec<usize> = (0..sp.freqs_hz.len())
+        .filter(|&k| sp.freqs_hz[k] > a && sp.freqs_hz[k] < b)
+        .collect();
+    let k_min = *lines.iter().min_by(|&&x, &&y| s1[x].total_cmp(&s1[y]))?;
+    let peaks = (lo * hi).sqrt();
+    let model_peaks = (structure_accelerance(sys, poles.f_low_hz)
+        * structure_accelerance(sys, poles.f_high_hz))
+    .sqrt();
+    let model = lines
+        .iter()
+        .map(|&k| structure_accelerance(sys, sp.freqs_hz[k]))
+        .fold(f64::INFINITY, f64::min)
+        / model_peaks;
+    let observed = s1[k_min].sqrt() / peaks;
+    let floor = s2[k_min].sqrt() / peaks;
+    let expected = model.max(floor);
+    if !(observed > 0.0 && expected > 0.0) {
+        return None;
+    }
+    let excess = ((observed / expected).ln() - c.trough_slack_np).max(0.0);
+    let llr = (-0.5 * (excess / c.trough_sigma_np).powi(2)).max(-20.0);
+    Some((
+        llr,
+        format!(
+            "the trough between the peaks at {:.2} Hz: {observed:.3} of their level, the two-DOF \
+             model's {model:.3}, the floor (s₂) {floor:.3}",
+            sp.freqs_hz[k_min]
+        ),
+    ))
+}
+
 fn candidate(
     modal: &ModalResult,
     modes: &[Mode],
@@ -619,6 +683,14 @@ fn candidate(
     if let Some((t, says)) = spectrum_llr(modal, &poles, &sys, c) {
         evidence.push(Evidence {
             test: "spectrum",
+            llr: t,
+            says,
+        });
+        llr += t;
+    }
+    if let Some((t, says)) = trough_llr(&modal.spectrum, &poles, &sys, stations, c) {
+        evidence.push(Evidence {
+            test: "trough",
             llr: t,
             says,
         });
@@ -1313,5 +1385,72 @@ fn tmd_found(
         damping_over_optimal: Some(estimate(d, iv[5])),
         structure_damping_ratio: Some(s.structure_damping_ratio),
         ..TmdDecision::undecided(String::new(), evidence)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use spanlab_modal::C64;
+
+    /// A two-station spectrum whose s₁ is `power` and s₂ a flat floor 60 dB under its peak.
+    fn spectrum(freqs_hz: Vec<f64>, power: Vec<f64>) -> SingularSpectrum {
+        let peak = power.iter().cloned().fold(0.0, f64::max);
+        let n = freqs_hz.len();
+        SingularSpectrum {
+            resolution_hz: freqs_hz[1] - freqs_hz[0],
+            freqs_hz,
+            values: vec![power, vec![1e-6 * peak; n]],
+            first_vectors: vec![vec![C64::new(1.0, 0.0); 2]; n],
+            nperseg: n,
+            padding: 1,
+            segments: 1,
+            effective_segments: 1.0,
+        }
+    }
+
+    /// The anti-resonance test against closed forms: the structure + TMD's own accelerance
+    /// (DESIGN.md §3) passes it; two natural modes at the same poles, each the squared
+    /// accelerance of a single-degree-of-freedom mode with its peak matched and their powers
+    /// added (independent forces), dip far less between the peaks and fail it. Here, with
+    /// ξ_t = 1 %, the pair's trough is 0.017 of its peaks and the two modes' 0.126; at
+    /// ξ_t = 3 % they are 0.096 and 0.250, and the test costs the two modes only 0.4: it
+    /// tells a lightly damped TMD's deep anti-resonance best.
+    #[test]
+    fn a_tmd_pairs_trough_is_its_anti_resonance_and_two_modes_have_none() {
+        let sys = TwoDof {
+            f_structure_hz: 10.0,
+            structure_damping_ratio: 0.01,
+            f_tmd_hz: 9.5,
+            tmd_damping_ratio: 0.01,
+            mass_ratio: 0.05,
+        };
+        let poles = sys.poles().expect("an underdamped pair");
+        let freqs: Vec<f64> = (0..2000).map(|k| 5.0 + 0.005 * k as f64).collect();
+        let c = DetectionCriteria::default();
+        let tmd: Vec<f64> = freqs
+            .iter()
+            .map(|&f| structure_accelerance(&sys, f).powi(2))
+            .collect();
+        let (t, says) = trough_llr(&spectrum(freqs.clone(), tmd), &poles, &sys, 2, &c).unwrap();
+        assert!(t > -1e-9, "{t}: {says}");
+        let sdof = |f: f64, fn_hz: f64, xi: f64| {
+            let r = f / fn_hz;
+            r.powi(4) / ((1.0 - r * r).powi(2) + (2.0 * xi * r).powi(2))
+        };
+        let peak = |f: f64| structure_accelerance(&sys, f).powi(2);
+        let (lo, hi) = (
+            peak(poles.f_low_hz) / sdof(poles.f_low_hz, poles.f_low_hz, poles.xi_low),
+            peak(poles.f_high_hz) / sdof(poles.f_high_hz, poles.f_high_hz, poles.xi_high),
+        );
+        let two_modes: Vec<f64> = freqs
+            .iter()
+            .map(|&f| {
+                lo * sdof(f, poles.f_low_hz, poles.xi_low)
+                    + hi * sdof(f, poles.f_high_hz, poles.xi_high)
+            })
+            .collect();
+        let (t, says) = trough_llr(&spectrum(freqs, two_modes), &poles, &sys, 2, &c).unwrap();
+        assert!(t < -3.0, "{t}: {says}");
     }
 }

@@ -60,7 +60,8 @@ pub fn pair_drift(
 ) -> Option<PairDrift> {
     let n = signals.channels.first().map_or(0, |c| c.len());
     let gap_hz = f_high_hz - f_low_hz;
-    if n == 0 || !(gap_hz > 0.0) || !(signals.fs_hz > 0.0) {
+    let positive = |x: f64| x > 0.0; // false for NaN too
+    if n == 0 || !positive(gap_hz) || !positive(signals.fs_hz) {
         return None;
     }
     // Resolution gap / 2: the other frequency sits on Hann's first null.
@@ -144,7 +145,7 @@ fn quadratic_trend(t: &[f64], y: &[f64]) -> Option<(f64, f64, f64)> {
     let fitted = &x * coef;
     let y_mean = y.iter().sum::<f64>() / n as f64;
     let total: f64 = y.iter().map(|v| (v - y_mean).powi(2)).sum();
-    if !(total > 0.0) {
+    if total.is_nan() || total <= 0.0 {
         return None;
     }
     let residual: f64 = y
