@@ -284,7 +284,9 @@ impl Serialize for Estimate {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Evidence {
     /// One of [`crate::EVIDENCE_TESTS`]: `shape`, `design`, `damping`, `spectrum`,
-    /// `structure-damping`, `prior`, `psd-split`, `single-mode`, `merged-pair` or `modes`.
+    /// `trough`, `structure-damping`, `prior`, `psd-split`, `single-mode`, `merged-pair` or
+    /// `modes`; or `drift`, which adds nothing (its log-likelihood ratio is 0: a pair that
+    /// drifts leaves the record undecided), so it has no column.
     pub test: &'static str,
     /// Its log-likelihood ratio (TMD over bare).
     pub llr: f64,
