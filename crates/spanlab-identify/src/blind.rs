@@ -142,16 +142,17 @@ pub struct DetectionCriteria {
     /// more TMDs found.
     pub merged_decay_degrees: f64,
     /// The anti-resonance test ([`trough_llr`]): the observed trough between a pair's
-    /// peaks may stand this far above the two-DOF model's (or the floor), nepers…
+    /// peaks may stand this far above the two-DOF model's (or the floor), nepers of a power
+    /// ratio (ln, as the drift test's)…
     pub trough_slack_np: f64,
-    /// …beyond it a Gaussian fall-off of this width, nepers.
+    /// …beyond it a Gaussian fall-off of this width, nepers of a power ratio.
     pub trough_sigma_np: f64,
-    /// Modes in this top fraction of the analysed band are not used. The development set's
+    /// Modes above (1 − this) × the analysed band's top frequency are not used. The development set's
     /// sensors (an anti-alias filter at 0.8 of the Nyquist frequency, 51.2 Hz at 128 Hz)
     /// put an SSI pole at 48.9–50 Hz, just under the default band's 50 Hz top, in one record
     /// in ten (seed 1: 208 modes in 49–50 Hz against about 12 per hertz around it), and it
     /// made pairs with the second bending mode.
-    pub band_edge_margin: f64,
+    pub band_edge_fraction: f64,
     /// The drift test of a winning pair on an ambient record ([`crate::drift`]): fewest
     /// segments that resolve the pair…
     pub drift_min_segments: usize,
@@ -205,9 +206,9 @@ impl Default for DetectionCriteria {
             merged_llr_scale: 0.5,
             merged_llr_limit: 6.0,
             merged_decay_degrees: 8.0,
-            trough_slack_np: 0.5,
-            trough_sigma_np: 0.5,
-            band_edge_margin: 0.03,
+            trough_slack_np: 1.0,
+            trough_sigma_np: 1.0,
+            band_edge_fraction: 0.03,
             drift_min_segments: 6,
             drift_max_p_value: 0.05,
             drift_min_turn_np: 4.0,
@@ -512,13 +513,19 @@ fn spectrum_llr(
 /// the anti-resonance at f_t, whatever the force's distribution (the TMD holds the
 /// structure's mode there, only its damping fills the dip); two natural modes under
 /// distributed force add their responses' powers and dip far less. The observed trough,
-/// the least √s₁ more than two resolution cells from both peaks, relative to the peaks'
-/// geometric mean, is held against the inverted two-DOF model's (the least |A| over the
-/// same lines relative to |A(f₋)||A(f₊)|'s root), or against √s₂ at the trough where that
+/// the least s₁ more than two resolution cells from both peaks, relative to the peaks'
+/// geometric mean (powers), is held against the inverted two-DOF model's (the least |A|²
+/// over the same lines relative to |A(f₋)||A(f₊)|), or against s₂ at the trough where that
 /// is higher (the noise and the other modes: a dip is not seen below them). A trough
 /// shallower than that by more than `trough_slack_np` costs a Gaussian fall-off of width
-/// `trough_sigma_np` (nepers); a deeper one costs nothing. Two or more stations only (s₂ is
-/// the floor); None when the peaks leave no lines between them.
+/// `trough_sigma_np` (nepers of a power ratio); a deeper one costs nothing, so the test only
+/// ever subtracts. Two or more stations only (s₂ is the floor); None when the peaks leave
+/// no lines between them. The spectrum is the Welch average: its peaks are the largest line
+/// within a cell of each pole and its lines carry Hann's leakage, neither of which the
+/// model has, so a lightly damped TMD's dip reads somewhat shallower than the model's (the
+/// slack absorbs it). On a free decay, too, it reads the Welch average, as the `spectrum`
+/// test does: the decay's whole-record spectrum is one segment, so its cross-spectral
+/// matrix has rank one and no s₂ floor (tried on the development draw: 8 more TMDs missed).
 fn trough_llr(
     sp: &SingularSpectrum,
     poles: &PairPoles,
@@ -538,19 +545,19 @@ fn trough_llr(
         .filter(|&k| sp.freqs_hz[k] > a && sp.freqs_hz[k] < b)
         .collect();
     let k_min = *lines.iter().min_by(|&&x, &&y| s1[x].total_cmp(&s1[y]))?;
-    let peaks = (lo * hi).sqrt();
-    let model_peaks = (structure_accelerance(sys, poles.f_low_hz)
-        * structure_accelerance(sys, poles.f_high_hz))
-    .sqrt();
+    // Powers relative to the peaks' geometric mean (lo, hi are amplitudes).
+    let peaks = lo * hi;
+    let model_peaks =
+        structure_accelerance(sys, poles.f_low_hz) * structure_accelerance(sys, poles.f_high_hz);
     let model = lines
         .iter()
-        .map(|&k| structure_accelerance(sys, sp.freqs_hz[k]))
+        .map(|&k| structure_accelerance(sys, sp.freqs_hz[k]).powi(2))
         .fold(f64::INFINITY, f64::min)
         / model_peaks;
-    let observed = s1[k_min].sqrt() / peaks;
-    let floor = s2[k_min].sqrt() / peaks;
+    let observed = s1[k_min] / peaks;
+    let floor = s2[k_min] / peaks;
     let expected = model.max(floor);
-    if !(observed > 0.0 && expected > 0.0) {
+    if observed.is_nan() || observed <= 0.0 || expected.is_nan() || expected <= 0.0 {
         return None;
     }
     let excess = ((observed / expected).ln() - c.trough_slack_np).max(0.0);
@@ -558,8 +565,8 @@ fn trough_llr(
     Some((
         llr,
         format!(
-            "the trough between the peaks at {:.2} Hz: {observed:.3} of their level, the two-DOF \
-             model's {model:.3}, the floor (s₂) {floor:.3}",
+            "the trough between the peaks at {:.2} Hz: {observed:.1e} of their power, the \
+             two-DOF model's {model:.1e}, the floor (s₂) {floor:.1e}",
             sp.freqs_hz[k_min]
         ),
     ))
@@ -1029,7 +1036,7 @@ fn detect_on_modes(
 ) -> TmdDecision {
     // A mode at the band's top edge is the edge's: the record's content falls off a cliff
     // just above it (an anti-alias filter's corner), which SSI fits with a pole.
-    let edge_hz = modal.band_hz.1 * (1.0 - c.band_edge_margin);
+    let edge_hz = modal.band_hz.1 * (1.0 - c.band_edge_fraction);
     let usable: Vec<Mode> = modal
         .modes
         .iter()
@@ -1038,12 +1045,27 @@ fn detect_on_modes(
         .cloned()
         .collect();
     if usable.is_empty() {
+        let (reason, says) = if modal.modes.is_empty() {
+            (
+                "no modes identified: the record is too short or too noisy for a decision".into(),
+                "no stable poles".into(),
+            )
+        } else {
+            (
+                format!(
+                    "no usable modes: the {} identified are undamped or at the band's top edge \
+                     (above {edge_hz:.1} Hz, where a filter's corner makes poles)",
+                    modal.modes.len()
+                ),
+                format!("{} modes, none usable", modal.modes.len()),
+            )
+        };
         return TmdDecision::undecided(
-            "no modes identified: the record is too short or too noisy for a decision".into(),
+            reason,
             vec![Evidence {
                 test: "modes",
                 llr: 0.0,
-                says: "no stable poles".into(),
+                says,
             }],
         );
     }
@@ -1415,7 +1437,8 @@ mod tests {
     /// (DESIGN.md §3) passes it; two natural modes at the same poles, each the squared
     /// accelerance of a single-degree-of-freedom mode with its peak matched and their powers
     /// added (independent forces), dip far less between the peaks and fail it. Here, with
-    /// ξ_t = 1 %, the pair's trough is 0.017 of its peaks and the two modes' 0.126; at
+    /// ξ_t = 1 %, the pair's trough is 0.017 of its peaks in amplitude and the two modes'
+    /// 0.126; at
     /// ξ_t = 3 % they are 0.096 and 0.250, and the test costs the two modes only 0.4: it
     /// tells a lightly damped TMD's deep anti-resonance best.
     #[test]

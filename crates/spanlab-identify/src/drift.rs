@@ -9,17 +9,20 @@
 //! near the supports and after the mass has left.
 //!
 //! The test: half-overlapping Hann segments resolve the two frequencies (their spacing is
-//! two resolution cells, Hann's first null; the powers of neighbouring segments correlate
-//! by only (1/6)² at that overlap), the stations' power at each frequency per
-//! segment gives r = ln(P₋ / P₊), and a quadratic in time is fitted to r. Under a
-//! stationary pair r scatters about a constant; the F test of the trend's two terms then
-//! has the exact tail P(R² ≥ r²) = (1 − r²)^((n − 3)/2) for Gaussian scatter (n
-//! segments). A drift shows as a small tail probability *and* a large turn of the fitted
+//! at least two resolution cells, at or just past Hann's first null; the powers of
+//! neighbouring segments correlate by only (1/6)² at that overlap), the stations' power at
+//! each frequency per segment gives y = ln(P₋ / P₊) (nepers of a power ratio), and a
+//! quadratic in time is fitted to y. Under a stationary pair y scatters about a constant;
+//! the F test of the trend's two terms then has the exact tail P(R² ≥ ρ) = (1 − ρ)^((n −
+//! 3)/2) for independent Gaussian scatter (n segments). A drift shows as a small tail
+//! probability *and* a large turn of the fitted
 //! trend: the lower mode's share rises many-fold from both ends of the record towards its
 //! middle (both thresholds in [`crate::DetectionCriteria`]). A free decay whose two modes
 //! die out at different rates also moves the share, but one way only: it does not turn.
 
 use std::f64::consts::PI;
+
+use spanlab_signal::Window;
 
 /// A record's structure channels (equally long, in m/s²) and their sampling rate, Hz.
 #[derive(Debug, Clone, Copy)]
@@ -37,7 +40,8 @@ pub struct PairDrift {
     pub segments: usize,
     /// Segment length, s.
     pub segment_s: f64,
-    /// Fraction of r's variance the quadratic trend in time explains.
+    /// Fraction of y's variance (y = ln(P₋ / P₊) per segment) the quadratic trend in time
+    /// explains.
     pub r_squared: f64,
     /// Its tail probability under a stationary pair, (1 − R²)^((n − 3)/2).
     pub p_value: f64,
@@ -51,7 +55,9 @@ pub struct PairDrift {
 }
 
 /// The drift test of the pair `f_low_hz` < `f_high_hz` on `signals`; None when the record
-/// holds fewer than `min_segments` segments that resolve the pair, or a channel is empty.
+/// holds fewer than `min_segments` (at least 4) segments that resolve the pair with 8
+/// samples or more, when the channels are empty or not equally long, when `fs_hz` or the
+/// pair's spacing is not positive, or when y does not vary.
 pub fn pair_drift(
     signals: StructureSignals<'_>,
     f_low_hz: f64,
@@ -59,12 +65,15 @@ pub fn pair_drift(
     min_segments: usize,
 ) -> Option<PairDrift> {
     let n = signals.channels.first().map_or(0, |c| c.len());
+    if signals.channels.iter().any(|c| c.len() != n) {
+        return None;
+    }
     let gap_hz = f_high_hz - f_low_hz;
     let positive = |x: f64| x > 0.0; // false for NaN too
     if n == 0 || !positive(gap_hz) || !positive(signals.fs_hz) {
         return None;
     }
-    // Resolution gap / 2: the other frequency sits on Hann's first null.
+    // Resolution at most gap / 2: the other frequency sits at or just past Hann's first null.
     let m = (2.0 * signals.fs_hz / gap_hz).ceil() as usize;
     let hop = m / 2;
     if m < 8 || n < m {
@@ -74,9 +83,7 @@ pub fn pair_drift(
     if count < min_segments.max(4) {
         return None;
     }
-    let window: Vec<f64> = (0..m)
-        .map(|j| 0.5 * (1.0 - (2.0 * PI * j as f64 / m as f64).cos()))
-        .collect();
+    let window = Window::Hann.coefficients(m);
     let mut times = Vec::with_capacity(count);
     let mut ratio = Vec::with_capacity(count);
     for k in 0..count {
@@ -100,12 +107,18 @@ pub fn pair_drift(
         segments,
         segment_s: m as f64 / signals.fs_hz,
         r_squared,
-        p_value: (1.0 - r_squared)
-            .max(0.0)
-            .powf((segments as f64 - 3.0) / 2.0),
+        p_value: trend_tail_probability(r_squared, segments),
         swing_np,
         turn_np,
     })
+}
+
+/// P(R² ≥ `r_squared`) of a quadratic trend's two terms fitted to `n` points of independent
+/// Gaussian scatter about a constant: the F(2, n − 3) tail, (1 − R²)^((n − 3)/2).
+fn trend_tail_probability(r_squared: f64, n: usize) -> f64 {
+    (1.0 - r_squared)
+        .clamp(0.0, 1.0)
+        .powf((n as f64 - 3.0) / 2.0)
 }
 
 /// |Σ w x e^{−2πi ν j}|² of the mean-removed segment `x` at `nu` cycles per sample.
@@ -222,6 +235,45 @@ mod tests {
             worst = worst.max(d.turn_np);
         }
         assert!(worst < 0.5 * c.drift_min_turn_np, "turn {worst:.2} nepers");
+    }
+
+    /// The trend against closed forms: an exact parabola peaking mid-record is explained
+    /// entirely and turns by its height over its ends; a straight line (a free decay's
+    /// share, its modes dying out at different rates) does not turn.
+    #[test]
+    fn the_trend_turns_for_a_hump_and_not_for_a_line() {
+        let t: Vec<f64> = (0..21).map(|k| k as f64).collect();
+        let hump: Vec<f64> = t.iter().map(|&x| 5.0 - 0.02 * (x - 10.0).powi(2)).collect();
+        let (r2, swing, turn) = quadratic_trend(&t, &hump).unwrap();
+        assert!((r2 - 1.0).abs() < 1e-12, "{r2}");
+        assert!(
+            (swing - 2.0).abs() < 1e-9 && (turn - 2.0).abs() < 1e-9,
+            "{swing} {turn}"
+        );
+        let line: Vec<f64> = t.iter().map(|&x| 1.0 - 0.3 * x).collect();
+        let (r2, swing, turn) = quadratic_trend(&t, &line).unwrap();
+        assert!(
+            (r2 - 1.0).abs() < 1e-12 && (swing - 6.0).abs() < 1e-9,
+            "{r2} {swing}"
+        );
+        assert!(turn.abs() < 1e-9, "{turn}");
+    }
+
+    /// The closed-form tail against a simulation: under independent Gaussian scatter about
+    /// a constant, 5 % of draws have a tail probability below 0.05 (4,000 draws of 12
+    /// points: 200 ± 14 expected).
+    #[test]
+    fn the_trend_tail_probability_is_uniform_under_white_scatter() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let t: Vec<f64> = (0..12).map(|k| k as f64).collect();
+        let below = (0..4000)
+            .filter(|_| {
+                let y: Vec<f64> = t.iter().map(|_| StandardNormal.sample(&mut rng)).collect();
+                let (r2, _, _) = quadratic_trend(&t, &y).unwrap();
+                trend_tail_probability(r2, t.len()) < 0.05
+            })
+            .count();
+        assert!((158..=242).contains(&below), "{below} of 4000 below 0.05");
     }
 
     /// One mode whose frequency falls from 10.5 to 9 Hz towards mid-record and returns (a
