@@ -1457,7 +1457,8 @@ mod tests {
             .iter()
             .map(|&f| structure_accelerance(&sys, f).powi(2))
             .collect();
-        let (t, says) = trough_llr(&spectrum(freqs.clone(), tmd), &poles, &sys, 2, &c).unwrap();
+        let (t, says) = trough_llr(&spectrum(freqs.clone(), tmd), &poles, &sys, 2, &c)
+            .expect("lines between the peaks");
         assert!(t > -1e-9, "{t}: {says}");
         let sdof = |f: f64, fn_hz: f64, xi: f64| {
             let r = f / fn_hz;
@@ -1475,7 +1476,8 @@ mod tests {
                     + hi * sdof(f, poles.f_high_hz, poles.xi_high)
             })
             .collect();
-        let (t, says) = trough_llr(&spectrum(freqs, two_modes), &poles, &sys, 2, &c).unwrap();
+        let (t, says) = trough_llr(&spectrum(freqs, two_modes), &poles, &sys, 2, &c)
+            .expect("lines between the peaks");
         assert!(t < -3.0, "{t}: {says}");
     }
 }

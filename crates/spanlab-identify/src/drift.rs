@@ -230,7 +230,7 @@ mod tests {
             let a = resonator(&e1, 9.0, xi, fs);
             let b = resonator(&e2, 10.5, xi, fs);
             let x: Vec<f64> = a.iter().zip(&b).map(|(u, v)| u + level * v).collect();
-            let d = signals(&[x.as_slice()]).unwrap();
+            let d = signals(&[x.as_slice()]).expect("segments");
             assert_eq!(d.segments, 179, "{d:?}");
             worst = worst.max(d.turn_np);
         }
@@ -244,14 +244,14 @@ mod tests {
     fn the_trend_turns_for_a_hump_and_not_for_a_line() {
         let t: Vec<f64> = (0..21).map(|k| k as f64).collect();
         let hump: Vec<f64> = t.iter().map(|&x| 5.0 - 0.02 * (x - 10.0).powi(2)).collect();
-        let (r2, swing, turn) = quadratic_trend(&t, &hump).unwrap();
+        let (r2, swing, turn) = quadratic_trend(&t, &hump).expect("a trend");
         assert!((r2 - 1.0).abs() < 1e-12, "{r2}");
         assert!(
             (swing - 2.0).abs() < 1e-9 && (turn - 2.0).abs() < 1e-9,
             "{swing} {turn}"
         );
         let line: Vec<f64> = t.iter().map(|&x| 1.0 - 0.3 * x).collect();
-        let (r2, swing, turn) = quadratic_trend(&t, &line).unwrap();
+        let (r2, swing, turn) = quadratic_trend(&t, &line).expect("a trend");
         assert!(
             (r2 - 1.0).abs() < 1e-12 && (swing - 6.0).abs() < 1e-9,
             "{r2} {swing}"
@@ -269,7 +269,7 @@ mod tests {
         let below = (0..4000)
             .filter(|_| {
                 let y: Vec<f64> = t.iter().map(|_| StandardNormal.sample(&mut rng)).collect();
-                let (r2, _, _) = quadratic_trend(&t, &y).unwrap();
+                let (r2, _, _) = quadratic_trend(&t, &y).expect("a trend");
                 trend_tail_probability(r2, t.len()) < 0.05
             })
             .count();
@@ -294,7 +294,7 @@ mod tests {
                 phase.sin() + 0.05 * e
             })
             .collect();
-        let d = signals(&[swept.as_slice()]).unwrap();
+        let d = signals(&[swept.as_slice()]).expect("segments");
         assert!(d.p_value < 1e-6 && d.turn_np > 3.0, "{d:?}");
     }
 }
