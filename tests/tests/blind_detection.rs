@@ -12,7 +12,7 @@ use spanlab_model::{Labels, Unit};
 use spanlab_signal::SensorModel;
 use spanlab_workbench::analysis::{analyse, identify};
 use spanlab_workbench::analyze::{AnalyzeRequest, analyze, measured_run, run_identify};
-use spanlab_workbench::detection_set::{DetectionSetSpec, Outcome};
+use spanlab_workbench::detection_set::{DetectionSetSpec, FieldRanges, Outcome};
 use spanlab_workbench::load::LoadRequest;
 use spanlab_workbench::simulate::{TmdChoice, scenario_for};
 use spanlab_workbench::sweep::measure;
@@ -226,12 +226,36 @@ fn the_calibration_fit_recovers_a_known_logistic() {
     assert!((fa - a).abs() < 0.08 && (fb - b).abs() < 0.12, "{fa} {fb}");
 }
 
+/// The development set's spec (`datasets/tmd-detection.toml`) drawn with `seed`.
+fn development_spec(seed: u64) -> DetectionSetSpec {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../datasets/tmd-detection.toml");
+    let mut spec = DetectionSetSpec::read(&path).expect("spec");
+    spec.seed = seed;
+    spec
+}
+
+/// `n` bare spans of the development set's structures with 2-3 stations, excited as
+/// `excitation_weights` says (ambient, hammer, crossing), drawn with `seed` after `edit`
+/// narrows the ranges further.
+fn bare_spans(
+    seed: u64,
+    excitation_weights: [f64; 3],
+    n: usize,
+    edit: impl FnOnce(&mut FieldRanges),
+) -> Vec<Outcome> {
+    let mut spec = development_spec(seed);
+    let r = &mut spec.ranges;
+    r.tmd_fraction = 0.0;
+    r.excitation_weights = excitation_weights;
+    r.stations = vec![2, 3];
+    edit(r);
+    spec.evaluate(&WorkspaceConfig::default(), n).expect("draw")
+}
+
 #[test]
 fn a_small_draw_of_the_development_set_keeps_bare_spans_bare() {
-    let spec_path =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../datasets/tmd-detection.toml");
-    let mut spec = DetectionSetSpec::read(&spec_path).expect("spec");
-    spec.seed = 3; // neither the calibration draw (1) nor the README's (2)
+    // Neither the calibration draw (1) nor the README's (2).
+    let spec = development_spec(3);
     let cfg = WorkspaceConfig::default();
     // Case i comes from its own stream of the seed: the first 40 of 100 are a 40-record draw.
     let outcomes = spec.evaluate(&cfg, 100).expect("draw");
@@ -269,17 +293,7 @@ fn a_mass_crossing_a_bare_span_is_not_read_as_a_tmd_pair() {
     // mid-span and lets it back; SSI resolves the two ends of that drift as two modes of one
     // shape. Before the drift test 8 of these 40 were called TMDs; now the drift test
     // makes 6 of them undecided.
-    let spec_path =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../datasets/tmd-detection.toml");
-    let mut spec = DetectionSetSpec::read(&spec_path).expect("spec");
-    spec.seed = 7;
-    let r = &mut spec.ranges;
-    r.tmd_fraction = 0.0;
-    r.excitation_weights = [0.0, 0.0, 1.0];
-    r.stations = vec![2, 3];
-    let outcomes = spec
-        .evaluate(&WorkspaceConfig::default(), 40)
-        .expect("draw");
+    let outcomes = bare_spans(7, [0.0, 0.0, 1.0], 40, |_| {});
     let false_alarms = outcomes.iter().filter(found).count();
     let took_turns: Vec<_> = outcomes
         .iter()
@@ -306,20 +320,11 @@ fn the_bands_edge_makes_no_pair_with_the_second_bending_mode() {
     // default band's 50 Hz top. The sensors' anti-alias filter cuts the record off at 51 Hz,
     // and SSI fits the cliff with a pole at 49-50 Hz in one record in ten: with the second
     // bending mode it made a "pair" of one shape, and 2 of these 40 were called TMDs.
-    let spec_path =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../datasets/tmd-detection.toml");
-    let mut spec = DetectionSetSpec::read(&spec_path).expect("spec");
-    spec.seed = 8;
-    let r = &mut spec.ranges;
-    r.tmd_fraction = 0.0;
-    r.excitation_weights = [1.0, 0.0, 0.0];
-    r.stations = vec![2, 3];
-    r.f1_hz = [11.0, 12.5];
-    r.close_mode_fraction = 0.0;
-    r.ambient_s = [60.0, 120.0];
-    let outcomes = spec
-        .evaluate(&WorkspaceConfig::default(), 40)
-        .expect("draw");
+    let outcomes = bare_spans(8, [1.0, 0.0, 0.0], 40, |r| {
+        r.f1_hz = [11.0, 12.5];
+        r.close_mode_fraction = 0.0;
+        r.ambient_s = [60.0, 120.0];
+    });
     let false_alarms = outcomes.iter().filter(found).count();
     assert!(false_alarms <= 1, "{false_alarms} of 40 called TMDs");
 }
@@ -333,10 +338,7 @@ fn light_tuned_draws(
     mass_ratio: [f64; 2],
     n: usize,
 ) -> (Vec<Outcome>, Vec<Outcome>) {
-    let spec_path =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../datasets/tmd-detection.toml");
-    let mut spec = DetectionSetSpec::read(&spec_path).expect("spec");
-    spec.seed = seed;
+    let mut spec = development_spec(seed);
     let r = &mut spec.ranges;
     r.excitation_weights = excitation_weights;
     r.stations = vec![2, 3];

@@ -958,6 +958,11 @@ pub fn detect_tmd(
     d
 }
 
+/// Why drifting modes leave the modal test undecided (the tail of both drift reasons).
+const DRIFT_REASON: &str = "whose frequency changes during the record (a mass on the span); \
+     the modes are not an LTI system's, so the modal test cannot decide (give --f0-hz, or \
+     --trace on the model's clock)";
+
 /// Three or more modes within `comb_ratio` of each other sharing one shape (MAC ≥
 /// `comb_mac` with the first; with one station, frequency alone) are one mode whose
 /// frequency moved during the record: a TMD makes a pair, never a comb.
@@ -1071,12 +1076,7 @@ fn detect_on_modes(
     }
     if let Some(comb) = drifting_comb(&usable, stations, c) {
         return TmdDecision::undecided(
-            format!(
-                "the modes drift: {comb} share one shape, as a mode does whose frequency \
-                 changes during the record (a mass on the span); the modes are not an LTI \
-                 system's, so the modal test cannot decide (give --f0-hz, or --trace on the \
-                 model's clock)"
-            ),
+            format!("the modes drift: {comb} share one shape, as a mode does {DRIFT_REASON}"),
             vec![Evidence {
                 test: "modes",
                 llr: 0.0,
@@ -1336,10 +1336,7 @@ fn detect_on_modes(
                 ..TmdDecision::undecided(
                     format!(
                         "the modes drift: the pair {:.2} / {:.2} Hz takes turns in the record \
-                         instead of ringing together, as one mode does whose frequency changes \
-                         during the record (a mass on the span); the modes are not an LTI \
-                         system's, so the modal test cannot decide (give --f0-hz, or --trace on \
-                         the model's clock)",
+                         instead of ringing together, as one mode does {DRIFT_REASON}",
                         lo_m.frequency_hz, hi_m.frequency_hz
                     ),
                     evidence,

@@ -89,9 +89,13 @@ pub fn pair_drift(
     for k in 0..count {
         let (mut p_low, mut p_high) = (0.0, 0.0);
         for c in signals.channels {
-            let seg = &c[k * hop..k * hop + m];
-            p_low += windowed_power(seg, &window, f_low_hz / signals.fs_hz);
-            p_high += windowed_power(seg, &window, f_high_hz / signals.fs_hz);
+            let [low, high] = windowed_powers(
+                &c[k * hop..k * hop + m],
+                &window,
+                [f_low_hz / signals.fs_hz, f_high_hz / signals.fs_hz],
+            );
+            p_low += low;
+            p_high += high;
         }
         if p_low > 0.0 && p_high > 0.0 && (p_low / p_high).is_finite() {
             times.push((k * hop) as f64 / signals.fs_hz + 0.5 * m as f64 / signals.fs_hz);
@@ -121,20 +125,23 @@ fn trend_tail_probability(r_squared: f64, n: usize) -> f64 {
         .powf((n as f64 - 3.0) / 2.0)
 }
 
-/// |Σ w x e^{−2πi ν j}|² of the mean-removed segment `x` at `nu` cycles per sample.
-fn windowed_power(x: &[f64], w: &[f64], nu: f64) -> f64 {
+/// |Σ w x e^{−2πi ν j}|² of the mean-removed segment `x` at each of `nu` (cycles per
+/// sample), in one pass over the segment.
+fn windowed_powers(x: &[f64], w: &[f64], nu: [f64; 2]) -> [f64; 2] {
     let mean = x.iter().sum::<f64>() / x.len() as f64;
-    let (c, s) = ((2.0 * PI * nu).cos(), -(2.0 * PI * nu).sin());
-    // The phasor e^{−2πi ν j} by rotation (|·| stays 1 to rounding over a segment).
-    let (mut pr, mut pi) = (1.0, 0.0);
-    let (mut re, mut im) = (0.0, 0.0);
+    // The phasors e^{−2πi ν j} by rotation (|·| stays 1 to rounding over a segment).
+    let step = nu.map(|v| ((2.0 * PI * v).cos(), -(2.0 * PI * v).sin()));
+    let mut phasor = [(1.0, 0.0); 2];
+    let mut sum = [(0.0, 0.0); 2];
     for (v, wj) in x.iter().zip(w) {
         let a = (v - mean) * wj;
-        re += a * pr;
-        im += a * pi;
-        (pr, pi) = (pr * c - pi * s, pr * s + pi * c);
+        for ((re, im), ((pr, pi), (c, s))) in sum.iter_mut().zip(phasor.iter_mut().zip(step)) {
+            *re += a * *pr;
+            *im += a * *pi;
+            (*pr, *pi) = (*pr * c - *pi * s, *pr * s + *pi * c);
+        }
     }
-    re * re + im * im
+    sum.map(|(re, im)| re * re + im * im)
 }
 
 /// The least-squares fit of y = a + b t + c t² (t centred and scaled): the fraction of y's
