@@ -433,6 +433,44 @@ fn light_tuned_tmds_whose_pair_merges_are_found_on_hammer_tests_by_their_decays_
     }
 }
 
+/// The `damping-ceiling` test spoke for a TMD.
+fn by_damping(o: &&Outcome) -> bool {
+    o.evidence
+        .iter()
+        .any(|e| e.test == "damping-ceiling" && e.llr > 0.0)
+}
+
+#[test]
+fn tuned_tmds_of_one_to_ten_percent_are_found_by_their_merged_modes_damping() {
+    // Ambient records and hammer tests: 40 with a Den Hartog TMD of μ 1-10 % (its pair's
+    // modes damped at 3-11 %, beyond natural modes' 3 % ceiling) and 40 bare. Seed 12: not
+    // a draw anything was tuned on.
+    let (tmds, bare) = light_tuned_draws(12, [1.0, 1.0, 0.0], [0.01, 0.1], 40);
+    let hits = tmds.iter().filter(found).count();
+    let hits_by_damping = tmds.iter().filter(found).filter(by_damping).count();
+    let false_alarms = bare.iter().filter(found).count();
+    let bare_by_damping = bare.iter().filter(by_damping).count();
+    eprintln!(
+        "{hits} of 40 tuned TMDs found ({hits_by_damping} by the damping ceiling); \
+         {false_alarms} of 40 bare spans called TMDs ({bare_by_damping} positive by it)"
+    );
+    // Without the ceiling (and with the calibration before it) 25 of these 40 were found
+    // and the same 2 bare spans were called TMDs, by their modes' pair test.
+    assert!(hits >= 29, "{hits} of 40 found");
+    assert!(
+        hits_by_damping >= 8,
+        "{hits_by_damping} by the damping ceiling"
+    );
+    assert_eq!(
+        bare_by_damping, 0,
+        "the damping ceiling spoke for a bare span"
+    );
+    assert!(
+        false_alarms <= 2,
+        "{false_alarms} of 40 bare spans called TMDs"
+    );
+}
+
 #[test]
 fn a_bad_spec_names_its_file_and_field() {
     let dir = std::env::temp_dir().join("spanlab-bad-detection-spec");

@@ -75,6 +75,23 @@ pub struct DetectionCriteria {
     /// mode's damping evidence is also capped at 0, so its damping alone can raise doubt but
     /// never decide (its spectrum may: `merged-pair`).
     pub single_mode_penalty: f64,
+    /// The damping ceiling of natural modes as identified: the structure's own damping
+    /// (at most `structure_damping_range`'s top, 2 %) times SSI's scatter on these records.
+    /// A lone mode damped beyond it, with two stations or more and one shape across its
+    /// band (the `merged-pair` fit ran and its MAC is at least `merged_min_mac`) and that
+    /// band (± `merged_band_ratio`) inside the analysed band, is a pair merged into one mode: the `damping-ceiling` term adds ((ln(ξ / ceiling)) /
+    /// `lone_damping_width`)², at most `lone_damping_limit`. Chosen on the development draw
+    /// (seed 1): of the lone modes of one shape, 153 with a TMD and 5 without are damped
+    /// beyond 3 %, 180 and 385 below it. Not with one station (footbridge B's stepped drive
+    /// makes a 5 % mode), nor where the band holds two shapes (footbridge A's 43 Hz, 3.3 %,
+    /// MAC 0.17), nor near the band's top, where the sensors' anti-alias roll-off shapes the
+    /// spectrum (bare spans' modes at 47-48 Hz damped at 3.4-5.5 %; no TMD of the
+    /// development set made a lone mode above 40 Hz).
+    pub lone_damping_ceiling: f64,
+    /// Width of that term, natural-log units.
+    pub lone_damping_width: f64,
+    /// Largest value of that term.
+    pub lone_damping_limit: f64,
     /// Spread (natural-log units) of the observed peak-amplitude ratio of a pair about the
     /// two-DOF model's, under broadband force on the structure.
     pub spectrum_sigma: f64,
@@ -179,6 +196,9 @@ impl Default for DetectionCriteria {
             pair_damping_median: 0.035,
             pair_damping_sigma: 1.0,
             single_mode_penalty: 1.0,
+            lone_damping_ceiling: 0.03,
+            lone_damping_width: 0.15,
+            lone_damping_limit: 3.0,
             spectrum_sigma: 0.4,
             spectrum_range: 30.0,
             max_pair_level_ratio: 20.0,
@@ -186,8 +206,8 @@ impl Default for DetectionCriteria {
             structure_damping_sigma: std::f64::consts::LN_2,
             // Fitted by `spanlab detection-set datasets/tmd-detection.toml --calibrate` on
             // the development draw (seed 1, 2000 records).
-            calibration_slope: 0.691,
-            calibration_offset: 0.672,
+            calibration_slope: 0.715,
+            calibration_offset: 0.599,
             tuning_tolerance: 0.05,
             damping_band: (0.6, 1.4),
             interval_draws: 200,
@@ -285,8 +305,8 @@ impl Serialize for Estimate {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Evidence {
     /// One of [`crate::EVIDENCE_TESTS`]: `shape`, `design`, `damping`, `spectrum`,
-    /// `trough`, `structure-damping`, `prior`, `psd-split`, `single-mode`, `merged-pair` or
-    /// `modes`; or `drift`, which adds nothing (its log-likelihood ratio is 0: a pair that
+    /// `trough`, `structure-damping`, `prior`, `psd-split`, `single-mode`, `damping-ceiling`,
+    /// `merged-pair` or `modes`; or `drift`, which adds nothing (its log-likelihood ratio is 0: a pair that
     /// drifts leaves the record undecided), so it has no column.
     pub test: &'static str,
     /// Its log-likelihood ratio (TMD over bare).
@@ -387,6 +407,17 @@ impl DetectionCriteria {
                 sys.damping_over_optimal()
             ),
         )
+    }
+
+    /// The `damping-ceiling` term of a lone mode damped at `xi` (see `lone_damping_ceiling`).
+    fn ceiling_llr(&self, xi: f64) -> f64 {
+        if xi > self.lone_damping_ceiling {
+            ((xi / self.lone_damping_ceiling).ln() / self.lone_damping_width)
+                .powi(2)
+                .min(self.lone_damping_limit)
+        } else {
+            0.0
+        }
     }
 
     fn probability(&self, llr: f64) -> f64 {
@@ -1113,7 +1144,13 @@ fn detect_on_modes(
     // TMDs on the wrong mode as on the right one, and called more bare spans TMDs.)
     // The lone mode's evidence without its spectrum: its damping, capped at 0, less the penalty.
     let lone_base = lone_damping_llr.map(|l| l.min(0.0) - c.single_mode_penalty);
-    let lone_best = lone_base.map(|l| l + c.merged_llr_limit);
+    let lone_xi = lone.and_then(|m| m.damping_ratio).unwrap_or(0.0);
+    let ceiling_best = if stations >= 2 {
+        c.ceiling_llr(lone_xi)
+    } else {
+        0.0
+    };
+    let lone_best = lone_base.map(|l| l + ceiling_best + c.merged_llr_limit);
     let pair_wins_anyway = best
         .as_ref()
         .is_some_and(|b| lone_best.is_none_or(|l| b.llr >= l));
@@ -1140,7 +1177,14 @@ fn detect_on_modes(
         });
     let merged = tested.map(|t| t.fit);
     let merged_llr = tested.map(|t| t.llr);
-    let lone_llr = lone_base.map(|l| l + merged_llr.unwrap_or(0.0));
+    // With two stations or more, a lone mode whose band keeps one shape and that is damped
+    // beyond what natural modes are is a pair merged into one mode.
+    let inside = lone.is_some_and(|m| m.frequency_hz * c.merged_band_ratio <= modal.band_hz.1);
+    let one_shape_mac = merged
+        .and_then(|f| f.mac)
+        .filter(|&m| inside && stations >= 2 && m >= c.merged_min_mac);
+    let ceiling_llr = one_shape_mac.map(|_| c.ceiling_llr(lone_xi));
+    let lone_llr = lone_base.map(|l| l + ceiling_llr.unwrap_or(0.0) + merged_llr.unwrap_or(0.0));
     let modes_says = format!(
         "{} modes: {}",
         usable.len(),
@@ -1185,13 +1229,26 @@ fn detect_on_modes(
         let damped = lone_damping_llr.is_some_and(|l| l > 0.0);
         evidence.push(Evidence {
             test: "single-mode",
-            llr: llr - merged_llr.unwrap_or(0.0),
+            llr: llr - merged_llr.unwrap_or(0.0) - ceiling_llr.unwrap_or(0.0),
             says: format!(
                 "no pair; the most damped mode, {:.2} Hz at {:.2} %, read as a merged pair",
                 m.frequency_hz,
                 100.0 * m.damping_ratio.unwrap_or(0.0)
             ),
         });
+        if let (Some(t), Some(mac)) = (ceiling_llr, one_shape_mac) {
+            evidence.push(Evidence {
+                test: "damping-ceiling",
+                llr: t,
+                says: format!(
+                    "one shape across the mode's band (MAC {mac:.3}); damped at {:.2} %, {} \
+                     natural modes' ceiling of {:.1} %",
+                    100.0 * lone_xi,
+                    if t > 0.0 { "beyond" } else { "within" },
+                    100.0 * c.lone_damping_ceiling
+                ),
+            });
+        }
         if let Some(MergedTest { fit: f, llr: t }) = tested {
             let centre_hz = m.frequency_hz;
             evidence.push(Evidence {
@@ -1413,6 +1470,7 @@ fn tmd_found(
 mod tests {
     use super::*;
     use spanlab_modal::C64;
+    use std::f64::consts::PI;
 
     /// A two-station spectrum whose s₁ is `power` and s₂ a flat floor 60 dB under its peak.
     fn spectrum(freqs_hz: Vec<f64>, power: Vec<f64>) -> SingularSpectrum {
@@ -1476,5 +1534,67 @@ mod tests {
         let (t, says) = trough_llr(&spectrum(freqs, two_modes), &poles, &sys, 2, &c)
             .expect("lines between the peaks");
         assert!(t < -3.0, "{t}: {says}");
+    }
+
+    /// The modal damping ratios of a structure (mass 1) with a TMD (mass μ) hung on it, from
+    /// the eigenvalues of the two-degree-of-freedom state matrix built from M, C and K (not
+    /// from the quartic [`TwoDof::poles`] solves), ascending in frequency.
+    fn state_matrix_damping(f_s_hz: f64, xi_s: f64, f_t_hz: f64, xi_t: f64, mu: f64) -> Vec<f64> {
+        use nalgebra::{Matrix2, Matrix4};
+        let (ws, wt) = (2.0 * PI * f_s_hz, 2.0 * PI * f_t_hz);
+        let (kt, ct) = (mu * wt * wt, 2.0 * mu * xi_t * wt);
+        let m = Matrix2::new(1.0, 0.0, 0.0, mu);
+        let k = Matrix2::new(ws * ws + kt, -kt, -kt, kt);
+        let cm = Matrix2::new(2.0 * xi_s * ws + ct, -ct, -ct, ct);
+        let mi = m.try_inverse().expect("invertible mass");
+        let (a, b) = (-mi * k, -mi * cm);
+        let mut s = Matrix4::zeros();
+        s.fixed_view_mut::<2, 2>(0, 2).fill_with_identity();
+        s.fixed_view_mut::<2, 2>(2, 0).copy_from(&a);
+        s.fixed_view_mut::<2, 2>(2, 2).copy_from(&b);
+        let mut modes: Vec<(f64, f64)> = s
+            .complex_eigenvalues()
+            .iter()
+            .filter(|l| l.im > 0.0)
+            .map(|l| (l.norm(), -l.re / l.norm()))
+            .collect();
+        modes.sort_by(|x, y| x.0.total_cmp(&y.0));
+        modes.into_iter().map(|(_, xi)| xi).collect()
+    }
+
+    /// The damping ceiling's premise against the two-DOF physics: a Den Hartog TMD of
+    /// μ ≥ 1 % damps both modes of its pair beyond the 3 % ceiling (3.15 % at μ = 1 % on a
+    /// structure damped at 0.2 %), whatever the
+    /// structure's own damping in the issue's 0.2-2 % range, so the lone mode SSI makes of
+    /// the merged pair is damped beyond it too; natural modes (at most 2 %) are not, and get
+    /// no evidence. A μ = 0.5 % TMD's modes stay under it: there the spectrum test speaks.
+    #[test]
+    fn den_hartog_pairs_are_damped_beyond_the_ceiling_and_natural_modes_are_not() {
+        let c = DetectionCriteria::default();
+        for mu in [0.01, 0.015, 0.02, 0.05, 0.1] {
+            let (tune, xi_t) = den_hartog(mu);
+            for xi_s in [0.002, 0.02] {
+                let xi = state_matrix_damping(10.0, xi_s, 10.0 * tune, xi_t, mu);
+                assert_eq!(xi.len(), 2, "μ {mu}: two underdamped modes");
+                assert!(
+                    xi.iter().all(|&x| x > c.lone_damping_ceiling),
+                    "μ {mu}, ξ_s {xi_s}: {xi:?}"
+                );
+                assert!(xi.iter().all(|&x| c.ceiling_llr(x) > 0.0));
+            }
+        }
+        let (tune, xi_t) = den_hartog(0.005);
+        let light = state_matrix_damping(10.0, 0.002, 10.0 * tune, xi_t, 0.005);
+        assert!(
+            light.iter().all(|&x| x < c.lone_damping_ceiling),
+            "{light:?}"
+        );
+        for xi in [0.002, 0.01, 0.02, c.structure_damping_range.1] {
+            assert_eq!(c.ceiling_llr(xi), 0.0);
+        }
+        // The term's closed form: one width beyond the ceiling it is 1; it is capped.
+        let one_width = c.lone_damping_ceiling * c.lone_damping_width.exp();
+        assert!((c.ceiling_llr(one_width) - 1.0).abs() < 1e-12);
+        assert_eq!(c.ceiling_llr(0.5), c.lone_damping_limit);
     }
 }

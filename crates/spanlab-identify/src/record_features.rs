@@ -16,13 +16,13 @@ use crate::analysis::ChannelAnalysis;
 use crate::blind::{Estimate, F0Prior, TmdDecision, Verdict};
 
 /// The schema of the record-level table (in the Parquet metadata key `spanlab.schema`).
-pub const RECORD_SCHEMA: &str = "spanlab.record-features/4";
+pub const RECORD_SCHEMA: &str = "spanlab.record-features/5";
 
 /// Modes reported per record (ascending in frequency from the lowest in the band).
 pub const MODES_PER_RECORD: usize = 4;
 
 /// The tests of the blind decision that get an `llr_<test>` column, in order.
-pub const EVIDENCE_TESTS: [&str; 11] = [
+pub const EVIDENCE_TESTS: [&str; 12] = [
     "shape",
     "design",
     "damping",
@@ -32,6 +32,7 @@ pub const EVIDENCE_TESTS: [&str; 11] = [
     "prior",
     "psd-split",
     "single-mode",
+    "damping-ceiling",
     "merged-pair",
     "modes",
 ];

@@ -54,7 +54,7 @@ pub fn identify(cfg: &WorkspaceConfig, run: &mut Run, use_trace: bool) -> Result
     // Without a prior the decision comes first (a blind record's f0 is the f_s it finds);
     // with one it waits for the PSD split test scored against the prior.
     let blind = match &modes {
-        Ok(m) if run.identify.prior.is_none() => Some(crate::detection::decide(run, m, None)),
+        Ok(m) if run.identify.prior.is_none() => Some(crate::detection::decide(cfg, run, m, None)),
         Ok(_) => None,
         Err(d) => Some(d.clone()),
     };
@@ -86,7 +86,7 @@ pub fn identify(cfg: &WorkspaceConfig, run: &mut Run, use_trace: bool) -> Result
     .with_context(|| format!("identifying run `{}`", run.id()))?;
     let decision = match (blind, &modes) {
         (Some(d), _) => d,
-        (None, Ok(m)) => crate::detection::decide(run, m, Some(&result)),
+        (None, Ok(m)) => crate::detection::decide(cfg, run, m, Some(&result)),
         (None, Err(d)) => d.clone(),
     };
     // A simulated run's record-level decision stays the PSD tests' against the model's f_s

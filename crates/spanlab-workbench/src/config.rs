@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
-use spanlab_identify::{AnalysisConfig, IdentifyConfig};
+use spanlab_identify::{AnalysisConfig, DetectionCriteria, IdentifyConfig};
 use spanlab_modal::{Excitation, Method, ModalOptions, OrderRange, StabilityCriteria};
 use spanlab_model::{Scenario, SolverOptions};
 use spanlab_signal::SensorModel;
@@ -82,6 +82,11 @@ pub struct IdentifySettings {
     pub band: [f64; 2],
     /// Seconds of free vibration at the end of a record for the tail test (0: none).
     pub tail_s: f64,
+    /// The most a natural mode of the structure is damped as identified (a damping ratio):
+    /// a lone mode of one shape damped beyond it, with 2 or more stations, is read as a TMD
+    /// pair merged into one mode ([`spanlab_identify::DetectionCriteria::lone_damping_ceiling`]).
+    /// 1 turns that test off.
+    pub natural_damping_ceiling: f64,
 }
 
 impl Default for IdentifySettings {
@@ -92,6 +97,7 @@ impl Default for IdentifySettings {
             f0_tolerance: 0.05,
             band: [d.band_low, d.band_high],
             tail_s: d.tail_s,
+            natural_damping_ceiling: DetectionCriteria::default().lone_damping_ceiling,
         }
     }
 }
@@ -345,6 +351,13 @@ impl WorkspaceConfig {
                 self.identify.tail_s
             ));
         }
+        let ceiling = self.identify.natural_damping_ceiling;
+        if !(ceiling.is_finite() && ceiling > 0.0 && ceiling <= 1.0) {
+            return Err(format!(
+                "identify.natural_damping_ceiling = {ceiling}: must lie in (0, 1] (a damping \
+                 ratio, e.g. 0.03; 1 turns the damping ceiling off)"
+            ));
+        }
         let v = &self.visual;
         if !(v.min_fps.is_finite() && v.min_fps > 0.0 && v.min_fps <= 1000.0) {
             return Err(format!(
@@ -403,6 +416,14 @@ impl WorkspaceConfig {
                 f0_hz,
                 tolerance: self.identify.f0_tolerance,
             })
+    }
+
+    /// The blind decision's criteria with the configured natural-damping ceiling.
+    pub fn detection_criteria(&self) -> DetectionCriteria {
+        DetectionCriteria {
+            lone_damping_ceiling: self.identify.natural_damping_ceiling,
+            ..DetectionCriteria::default()
+        }
     }
 
     /// Identification settings with the configured band and tail.
@@ -915,6 +936,8 @@ mod tests {
         assert!(e.contains("visual.animated_s"), "{e}");
         let e = with(&["identify.f0_tolerance=0.9"]).expect_err("tolerance");
         assert!(e.contains("identify.f0_tolerance"), "{e}");
+        let e = with(&["identify.natural_damping_ceiling=0"]).expect_err("ceiling");
+        assert!(e.contains("identify.natural_damping_ceiling"), "{e}");
     }
 
     #[test]

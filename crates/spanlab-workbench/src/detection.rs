@@ -1,9 +1,7 @@
 //! The blind TMD decision of a run: the modes of its structure channels (the `[modal]`
 //! settings), then [`spanlab_identify::detect_tmd`] with the run's f0 prior, if any.
 
-use spanlab_identify::{
-    DetectionCriteria, PsdSplit, RecordResult, StructureSignals, TmdDecision, detect_tmd,
-};
+use spanlab_identify::{PsdSplit, RecordResult, StructureSignals, TmdDecision, detect_tmd};
 use spanlab_modal::ModalResult;
 
 use crate::config::WorkspaceConfig;
@@ -22,8 +20,13 @@ pub fn structure_modes(cfg: &WorkspaceConfig, run: &Run) -> Result<ModalResult> 
 }
 
 /// The decision on `run` from its structure `modes` and, with a prior, the PSD split test
-/// of its identification (the best channel's).
-pub fn decide(run: &Run, modes: &ModalResult, psd: Option<&RecordResult>) -> TmdDecision {
+/// of its identification (the best channel's), with `cfg`'s criteria.
+pub fn decide(
+    cfg: &WorkspaceConfig,
+    run: &Run,
+    modes: &ModalResult,
+    psd: Option<&RecordResult>,
+) -> TmdDecision {
     let stations = run.record.structure_channels().count();
     let split = psd.and_then(|r| {
         r.channels
@@ -49,6 +52,6 @@ pub fn decide(run: &Run, modes: &ModalResult, psd: Option<&RecordResult>) -> Tmd
         stations,
         run.identify.prior,
         split,
-        &DetectionCriteria::default(),
+        &cfg.detection_criteria(),
     )
 }
