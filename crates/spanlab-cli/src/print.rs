@@ -202,7 +202,7 @@ fn print_decision(d: &spanlab_identify::TmdDecision) {
         }
     }
     for e in &d.evidence {
-        println!("    {:<12} {:>+7.2}  {}", e.test, e.llr, e.says);
+        println!("    {:<17} {:>+7.2}  {}", e.test, e.llr, e.says);
     }
 }
 

@@ -1291,11 +1291,23 @@ fn detect_on_modes(
                     pseudo(poles.f_low_hz, poles.xi_low),
                     pseudo(poles.f_high_hz, poles.xi_high),
                 );
-                let reason = format!(
-                    "no identified pair makes a TMD; the spectrum about {centre_hz:.2} Hz fits a pair \
-                     {:.2} / {:.2} Hz (merged, or one branch unresolved), which",
-                    poles.f_low_hz, poles.f_high_hz
-                );
+                let reason = if t > 0.0 {
+                    format!(
+                        "no identified pair makes a TMD; the spectrum about {centre_hz:.2} Hz fits a \
+                         pair {:.2} / {:.2} Hz (merged, or one branch unresolved), which",
+                        poles.f_low_hz, poles.f_high_hz
+                    )
+                } else {
+                    format!(
+                        "no identified pair makes a TMD; the mode at {centre_hz:.2} Hz is damped at \
+                         {:.1} %, beyond natural modes, with one shape across its band: a merged \
+                         pair; the pair fitted about it, {:.2} / {:.2} Hz (rough: one mode fits \
+                         the spectrum as well),",
+                        100.0 * lone_xi,
+                        poles.f_low_hz,
+                        poles.f_high_hz
+                    )
+                };
                 return TmdDecision {
                     pair_hz: Some((poles.f_low_hz, poles.f_high_hz)),
                     mac: f.mac,
