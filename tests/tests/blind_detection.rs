@@ -109,7 +109,7 @@ fn bare_ambient_and_hammer_records_carry_no_tmd() {
 }
 
 #[test]
-fn the_papers_as_built_tmd_is_found_on_its_crossing_with_the_prior() {
+fn the_papers_crossings_as_built_with_the_prior_bare_and_den_hartog_blind() {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../datasets/paper-reference");
     let cfg = WorkspaceConfig::default();
     let req = |file: &str, f0: Option<f64>| AnalyzeRequest {
@@ -143,6 +143,22 @@ fn the_papers_as_built_tmd_is_found_on_its_crossing_with_the_prior() {
                 .tmd_present
         );
     }
+    // The Den Hartog retune (f_t 7.90 Hz, ξ_t 0.27) under the 27 kg mass at 0.50 m/s, blind:
+    // SSI makes one mode of its pair, 6.77 Hz damped at 9.1 %, of one shape at its half-power
+    // points, and the damping ceiling finds a TMD (before it: no TMD, probability 0.47). Its
+    // estimates are the merged-pair fit's, which stops at μ 0.15 and is rough here (f_t
+    // 7.16 Hz): not held. On the other three crossings (27 kg at 0.30 m/s, 18 kg at 0.30
+    // and 0.50 m/s) SSI finds no mode near it.
+    let retune =
+        analyze(&cfg, &req("m27_v050_den-hartog.parquet", None), quiet()).expect("analyze");
+    let d = retune.runs[0].tmd.as_ref().expect("decision");
+    assert!(d.present && d.probability > 0.5, "{d:#?}");
+    assert!(
+        d.evidence
+            .iter()
+            .any(|e| e.test == "damping-ceiling" && e.llr > 0.0),
+        "{d:#?}"
+    );
 }
 
 #[test]

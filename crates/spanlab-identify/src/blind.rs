@@ -78,7 +78,8 @@ pub struct DetectionCriteria {
     /// The damping ceiling of natural modes as identified: the structure's own damping
     /// (at most `structure_damping_range`'s top, 2 %) times SSI's scatter on these records.
     /// A lone mode damped beyond it, with two stations or more and one shape across its
-    /// band (the `merged-pair` fit ran and its MAC is at least `merged_min_mac`) and that
+    /// band (the `merged-pair` fit ran, and the MAC of the first singular vectors at its
+    /// fitted pair's modes or at the mode's half-power points is at least `merged_min_mac`) and that
     /// band (± `merged_band_ratio`) inside the analysed band, is a pair merged into one mode: the `damping-ceiling` term adds ((ln(ξ / ceiling)) /
     /// `lone_damping_width`)², at most `lone_damping_limit`. Chosen on the development draw
     /// (seed 1): of the lone modes of one shape, 153 with a TMD and 5 without are damped
@@ -206,8 +207,8 @@ impl Default for DetectionCriteria {
             structure_damping_sigma: std::f64::consts::LN_2,
             // Fitted by `spanlab detection-set datasets/tmd-detection.toml --calibrate` on
             // the development draw (seed 1, 2000 records).
-            calibration_slope: 0.715,
-            calibration_offset: 0.599,
+            calibration_slope: 0.716,
+            calibration_offset: 0.586,
             tuning_tolerance: 0.05,
             damping_band: (0.6, 1.4),
             interval_draws: 200,
@@ -1178,10 +1179,20 @@ fn detect_on_modes(
     let merged = tested.map(|t| t.fit);
     let merged_llr = tested.map(|t| t.llr);
     // With two stations or more, a lone mode whose band keeps one shape and that is damped
-    // beyond what natural modes are is a pair merged into one mode.
+    // beyond what natural modes are is a pair merged into one mode. One shape: at the
+    // fitted pair's modes or at the mode's own half-power points, f(1 ∓ ξ) (a rough fit's
+    // modes may sit off the peak, where the noise's vectors turn).
     let inside = lone.is_some_and(|m| m.frequency_hz * c.merged_band_ratio <= modal.band_hz.1);
+    let half_power_mac = lone.zip(merged_spectrum).and_then(|(m, sp)| {
+        let (f_hz, xi) = (m.frequency_hz, m.damping_ratio.unwrap_or(0.0));
+        Some(mac(
+            sp.first_vector_near(f_hz * (1.0 - xi))?,
+            sp.first_vector_near(f_hz * (1.0 + xi))?,
+        ))
+    });
     let one_shape_mac = merged
         .and_then(|f| f.mac)
+        .map(|m| half_power_mac.map_or(m, |h| m.max(h)))
         .filter(|&m| inside && stations >= 2 && m >= c.merged_min_mac);
     let ceiling_llr = one_shape_mac.map(|_| c.ceiling_llr(lone_xi));
     let lone_llr = lone_base.map(|l| l + ceiling_llr.unwrap_or(0.0) + merged_llr.unwrap_or(0.0));

@@ -505,17 +505,10 @@ pub fn fit_merged_pair(
     let statistic = (nll0 - nll1) - 1.5 * (n as f64).ln();
     let mac = (stations >= 2)
         .then(|| {
-            let p = poles;
-            let at = |f_hz: f64| {
-                (0..s.freqs_hz.len())
-                    .min_by(|&a, &b| {
-                        (s.freqs_hz[a] - f_hz)
-                            .abs()
-                            .total_cmp(&(s.freqs_hz[b] - f_hz).abs())
-                    })
-                    .map(|k| &s.first_vectors[k])
-            };
-            Some(mac(at(p.f_low_hz)?, at(p.f_high_hz)?))
+            Some(mac(
+                s.first_vector_near(poles.f_low_hz)?,
+                s.first_vector_near(poles.f_high_hz)?,
+            ))
         })
         .flatten();
     Some(MergedPairFit {

@@ -76,6 +76,19 @@ pub struct SingularSpectrum {
     pub effective_segments: f64,
 }
 
+impl SingularSpectrum {
+    /// The first singular vector at the line nearest `f_hz` (None: no lines).
+    pub fn first_vector_near(&self, f_hz: f64) -> Option<&[C64]> {
+        (0..self.freqs_hz.len().min(self.first_vectors.len()))
+            .min_by(|&a, &b| {
+                (self.freqs_hz[a] - f_hz)
+                    .abs()
+                    .total_cmp(&(self.freqs_hz[b] - f_hz).abs())
+            })
+            .map(|k| self.first_vectors[k].as_slice())
+    }
+}
+
 /// The segments are zero-padded to this many times their length: the lines interpolate the
 /// spectrum (for peak picking and display), the resolution stays fs/nperseg.
 pub const PADDING: usize = 4;
