@@ -347,8 +347,10 @@ fn the_bands_edge_makes_no_pair_with_the_second_bending_mode() {
 
 /// `n` records with a Den Hartog TMD of μ in `mass_ratio` and `n` bare, of the
 /// development set's structures with 2-3 stations and no close mode, excited as
-/// `excitation_weights` says (ambient, hammer, crossing), drawn with `seed`.
+/// `excitation_weights` says (ambient, hammer, crossing), drawn with `seed` and decided
+/// under `cfg`.
 fn light_tuned_draws(
+    cfg: &WorkspaceConfig,
     seed: u64,
     excitation_weights: [f64; 3],
     mass_ratio: [f64; 2],
@@ -363,11 +365,10 @@ fn light_tuned_draws(
     r.damping_over_optimal = [1.0, 1.0];
     r.as_built_fraction = 0.0;
     r.close_mode_fraction = 0.0;
-    let cfg = WorkspaceConfig::default();
     spec.ranges.tmd_fraction = 1.0;
-    let tmds = spec.evaluate(&cfg, n).expect("draw");
+    let tmds = spec.evaluate(cfg, n).expect("draw");
     spec.ranges.tmd_fraction = 0.0;
-    let bare = spec.evaluate(&cfg, n).expect("draw");
+    let bare = spec.evaluate(cfg, n).expect("draw");
     (tmds, bare)
 }
 
@@ -387,7 +388,13 @@ fn by_spectrum(o: &&Outcome) -> bool {
 fn light_tuned_tmds_whose_pair_merges_are_found_on_ambient_records_by_their_spectrum() {
     // Ambient records: 12 with a Den Hartog TMD of μ 0.5-1 % (a plateau SSI resolves as one
     // damped mode or none) and 12 bare. Seed 5: not a draw anything was tuned on.
-    let (tmds, bare) = light_tuned_draws(5, [1.0, 0.0, 0.0], [0.005, 0.01], 12);
+    let (tmds, bare) = light_tuned_draws(
+        &WorkspaceConfig::default(),
+        5,
+        [1.0, 0.0, 0.0],
+        [0.005, 0.01],
+        12,
+    );
     let hits_by_spectrum = tmds.iter().filter(found).filter(by_spectrum).count();
     let hits = tmds.iter().filter(found).count();
     let false_alarms = bare.iter().filter(found).count();
@@ -413,7 +420,13 @@ fn light_tuned_tmds_whose_pair_merges_are_found_on_ambient_records_by_their_spec
 fn light_tuned_tmds_whose_pair_merges_are_found_on_hammer_tests_by_their_decays_spectrum() {
     // Hammer tests (10-30 s): 16 with a Den Hartog TMD of μ 0.5-2 % and 16 bare. Seed 6:
     // not a draw anything was tuned on.
-    let (tmds, bare) = light_tuned_draws(6, [0.0, 1.0, 0.0], [0.005, 0.02], 16);
+    let (tmds, bare) = light_tuned_draws(
+        &WorkspaceConfig::default(),
+        6,
+        [0.0, 1.0, 0.0],
+        [0.005, 0.02],
+        16,
+    );
     let hits = tmds.iter().filter(found).count();
     let hits_by_spectrum = tmds.iter().filter(found).filter(by_spectrum).count();
     let false_alarms = bare.iter().filter(found).count();
@@ -423,7 +436,9 @@ fn light_tuned_tmds_whose_pair_merges_are_found_on_hammer_tests_by_their_decays_
          {false_alarms} of 16 bare spans called TMDs ({bare_by_spectrum} positive by it)"
     );
     // Before the test ran on free decays, 5 of these 16 were found (9 with it, 4 by it), and
-    // 1 bare span was called a TMD by the modes' pair test.
+    // 1 bare span was called a TMD by the modes' pair test; with the damping ceiling and its
+    // refitted calibration, 11 are found and 2 bare spans called TMDs (one by the ceiling,
+    // none by the decay's spectrum).
     assert!(hits >= 7, "{hits} of 16 found");
     assert!(
         hits_by_spectrum >= 2,
@@ -459,22 +474,30 @@ fn by_damping(o: &&Outcome) -> bool {
 #[test]
 fn tuned_tmds_of_one_to_ten_percent_are_found_by_their_merged_modes_damping() {
     // Ambient records and hammer tests: 40 with a Den Hartog TMD of μ 1-10 % (its pair's
-    // modes damped at 3-11 %, beyond natural modes' 3 % ceiling) and 40 bare. Seed 12: not
-    // a draw anything was tuned on.
-    let (tmds, bare) = light_tuned_draws(12, [1.0, 1.0, 0.0], [0.01, 0.1], 40);
+    // modes damped at 3-11 %, beyond natural modes' 3 % ceiling) and 40 bare. Seed 13: not
+    // a draw anything was tuned on (the ceiling's band-top condition came from seed 12).
+    let draws =
+        |cfg: &WorkspaceConfig| light_tuned_draws(cfg, 13, [1.0, 1.0, 0.0], [0.01, 0.1], 40);
+    let (tmds, bare) = draws(&WorkspaceConfig::default());
     let hits = tmds.iter().filter(found).count();
     let hits_by_damping = tmds.iter().filter(found).filter(by_damping).count();
     let false_alarms = bare.iter().filter(found).count();
     let bare_by_damping = bare.iter().filter(by_damping).count();
+    // `identify.natural_damping_ceiling = 1` turns the test off: the same draw without it.
+    let off = WorkspaceConfig::default()
+        .with_sets(&["identify.natural_damping_ceiling=1".to_string()])
+        .expect("sets");
+    let (tmds_off, _) = draws(&off);
+    let hits_off = tmds_off.iter().filter(found).count();
     eprintln!(
-        "{hits} of 40 tuned TMDs found ({hits_by_damping} by the damping ceiling); \
-         {false_alarms} of 40 bare spans called TMDs ({bare_by_damping} positive by it)"
+        "{hits} of 40 tuned TMDs found ({hits_by_damping} by the damping ceiling, {hits_off} \
+         with it off); {false_alarms} of 40 bare spans called TMDs ({bare_by_damping} \
+         positive by it)"
     );
-    // Without the ceiling (and with the calibration before it) 25 of these 40 were found
-    // and the same 2 bare spans were called TMDs, by their modes' pair test.
-    assert!(hits >= 29, "{hits} of 40 found");
+    // Measured: 34 found, 18 by the ceiling, 23 with it off; no bare span called a TMD.
+    assert!(hits >= 30, "{hits} of 40 found");
     assert!(
-        hits_by_damping >= 8,
+        hits_by_damping >= 12,
         "{hits_by_damping} by the damping ceiling"
     );
     assert_eq!(
@@ -484,6 +507,11 @@ fn tuned_tmds_of_one_to_ten_percent_are_found_by_their_merged_modes_damping() {
     assert!(
         false_alarms <= 2,
         "{false_alarms} of 40 bare spans called TMDs"
+    );
+    assert_eq!(tmds_off.iter().filter(by_damping).count(), 0);
+    assert!(
+        hits_off + 6 <= hits,
+        "{hits_off} found with the ceiling off"
     );
 }
 

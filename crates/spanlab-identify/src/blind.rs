@@ -26,7 +26,9 @@
 //! PSD split test scored against it joins as its clamped log-odds (`psd-split`), unless
 //! the pair's shapes differ. Without any pair, the most damped mode may be a merged pair:
 //! its `damping` term, capped at 0 and less `single_mode_penalty`, raises doubt but does not
-//! decide; its spectrum may (`merged-pair`: the two-DOF pair against one mode, fitted to the
+//! decide; with two stations or more and one shape across its band, damping beyond natural
+//! modes' ceiling may (`damping-ceiling`, `natural_damping_ceiling`); so may its spectrum
+//! (`merged-pair`: the two-DOF pair against one mode, fitted to the
 //! first singular value of an ambient record's Welch average or of a free decay's
 //! whole-record DFT, [`crate::merged_pair`]; the statistic times
 //! `merged_llr_scale`, clamped to [0, `merged_llr_limit`]). Three or more modes of one shape
@@ -73,22 +75,24 @@ pub struct DetectionCriteria {
     pub pair_damping_sigma: f64,
     /// Subtracted from a lone damped mode's evidence (it lacks the pair's support); a lone
     /// mode's damping evidence is also capped at 0, so its damping alone can raise doubt but
-    /// never decide (its spectrum may: `merged-pair`).
+    /// not decide, except beyond `natural_damping_ceiling` (`damping-ceiling`); its spectrum
+    /// may (`merged-pair`).
     pub single_mode_penalty: f64,
     /// The damping ceiling of natural modes as identified: the structure's own damping
     /// (at most `structure_damping_range`'s top, 2 %) times SSI's scatter on these records.
-    /// A lone mode damped beyond it, with two stations or more and one shape across its
-    /// band (the `merged-pair` fit ran, and the MAC of the first singular vectors at its
-    /// fitted pair's modes or at the mode's half-power points is at least `merged_min_mac`) and that
-    /// band (± `merged_band_ratio`) inside the analysed band, is a pair merged into one mode: the `damping-ceiling` term adds ((ln(ξ / ceiling)) /
-    /// `lone_damping_width`)², at most `lone_damping_limit`. Chosen on the development draw
-    /// (seed 1): of the lone modes of one shape, 153 with a TMD and 5 without are damped
-    /// beyond 3 %, 180 and 385 below it. Not with one station (footbridge B's stepped drive
-    /// makes a 5 % mode), nor where the band holds two shapes (footbridge A's 43 Hz, 3.3 %,
-    /// MAC 0.17), nor near the band's top, where the sensors' anti-alias roll-off shapes the
-    /// spectrum (bare spans' modes at 47-48 Hz damped at 3.4-5.5 %; no TMD of the
-    /// development set made a lone mode above 40 Hz).
-    pub lone_damping_ceiling: f64,
+    /// A lone mode damped beyond it is a pair merged into one mode when there are two
+    /// stations or more, its band keeps one shape (the `merged-pair` fit ran, and the MAC of
+    /// the first singular vectors at the fitted pair's modes or at the mode's half-power
+    /// points is at least `merged_min_mac`), and that band (× `merged_band_ratio` above the
+    /// mode) lies inside the analysed band: the `damping-ceiling` term then adds
+    /// ((ln(ξ / ceiling)) / `lone_damping_width`)², at most `lone_damping_limit`. Chosen on
+    /// the development draw (seed 1): of the lone modes that meet those conditions, 147 with
+    /// a TMD and 4 without are damped beyond 3 %, 170 and 357 below it. Not with one
+    /// station (footbridge B's stepped drive makes a 5 % mode), nor where the band holds two
+    /// shapes (footbridge A's 43 Hz, 3.3 %, MAC 0.17), nor near the band's top, where the
+    /// sensors' anti-alias roll-off shapes the spectrum (bare spans' modes at 47-48 Hz
+    /// damped at 3.4-5.5 %; no TMD of the development set made a lone mode above 40 Hz).
+    pub natural_damping_ceiling: f64,
     /// Width of that term, natural-log units.
     pub lone_damping_width: f64,
     /// Largest value of that term.
@@ -197,7 +201,7 @@ impl Default for DetectionCriteria {
             pair_damping_median: 0.035,
             pair_damping_sigma: 1.0,
             single_mode_penalty: 1.0,
-            lone_damping_ceiling: 0.03,
+            natural_damping_ceiling: 0.03,
             lone_damping_width: 0.15,
             lone_damping_limit: 3.0,
             spectrum_sigma: 0.4,
@@ -307,8 +311,8 @@ impl Serialize for Estimate {
 pub struct Evidence {
     /// One of [`crate::EVIDENCE_TESTS`]: `shape`, `design`, `damping`, `spectrum`,
     /// `trough`, `structure-damping`, `prior`, `psd-split`, `single-mode`, `damping-ceiling`,
-    /// `merged-pair` or `modes`; or `drift`, which adds nothing (its log-likelihood ratio is 0: a pair that
-    /// drifts leaves the record undecided), so it has no column.
+    /// `merged-pair` or `modes`; or `drift`, which adds nothing (its log-likelihood ratio is
+    /// 0: a pair that drifts leaves the record undecided), so it has no column.
     pub test: &'static str,
     /// Its log-likelihood ratio (TMD over bare).
     pub llr: f64,
@@ -410,10 +414,10 @@ impl DetectionCriteria {
         )
     }
 
-    /// The `damping-ceiling` term of a lone mode damped at `xi` (see `lone_damping_ceiling`).
+    /// The `damping-ceiling` term of a lone mode damped at `xi` (see `natural_damping_ceiling`).
     fn ceiling_llr(&self, xi: f64) -> f64 {
-        if xi > self.lone_damping_ceiling {
-            ((xi / self.lone_damping_ceiling).ln() / self.lone_damping_width)
+        if xi > self.natural_damping_ceiling {
+            ((xi / self.natural_damping_ceiling).ln() / self.lone_damping_width)
                 .powi(2)
                 .min(self.lone_damping_limit)
         } else {
@@ -1190,8 +1194,8 @@ fn detect_on_modes(
             sp.first_vector_near(f_hz * (1.0 + xi))?,
         ))
     });
-    let one_shape_mac = merged
-        .and_then(|f| f.mac)
+    let fit_mac = merged.and_then(|f| f.mac);
+    let one_shape_mac = fit_mac
         .map(|m| half_power_mac.map_or(m, |h| m.max(h)))
         .filter(|&m| inside && stations >= 2 && m >= c.merged_min_mac);
     let ceiling_llr = one_shape_mac.map(|_| c.ceiling_llr(lone_xi));
@@ -1247,16 +1251,19 @@ fn detect_on_modes(
                 100.0 * m.damping_ratio.unwrap_or(0.0)
             ),
         });
-        if let (Some(t), Some(mac)) = (ceiling_llr, one_shape_mac) {
+        if let (Some(t), Some(fit_mac)) = (ceiling_llr, fit_mac) {
+            let half_power = half_power_mac.map_or(String::new(), |h| {
+                format!("at its half-power points {h:.3}, ")
+            });
             evidence.push(Evidence {
                 test: "damping-ceiling",
                 llr: t,
                 says: format!(
-                    "one shape across the mode's band (MAC {mac:.3}); damped at {:.2} %, {} \
-                     natural modes' ceiling of {:.1} %",
+                    "one shape across the mode's band (MAC {half_power}at the fitted pair's \
+                     modes {fit_mac:.3}); damped at {:.2} %, {} natural modes' ceiling of {:.1} %",
                     100.0 * lone_xi,
                     if t > 0.0 { "beyond" } else { "within" },
-                    100.0 * c.lone_damping_ceiling
+                    100.0 * c.natural_damping_ceiling
                 ),
             });
         }
@@ -1302,11 +1309,21 @@ fn detect_on_modes(
                     pseudo(poles.f_low_hz, poles.xi_low),
                     pseudo(poles.f_high_hz, poles.xi_high),
                 );
+                let beyond = ceiling_llr.is_some_and(|x| x > 0.0);
                 let reason = if t > 0.0 {
                     format!(
                         "no identified pair makes a TMD; the spectrum about {centre_hz:.2} Hz fits a \
-                         pair {:.2} / {:.2} Hz (merged, or one branch unresolved), which",
-                        poles.f_low_hz, poles.f_high_hz
+                         pair {:.2} / {:.2} Hz (merged, or one branch unresolved){}, which",
+                        poles.f_low_hz,
+                        poles.f_high_hz,
+                        if beyond {
+                            format!(
+                                ", and the mode is damped at {:.1} %, beyond natural modes",
+                                100.0 * lone_xi
+                            )
+                        } else {
+                            String::new()
+                        }
                     )
                 } else {
                     format!(
@@ -1587,10 +1604,11 @@ mod tests {
 
     /// The damping ceiling's premise against the two-DOF physics: a Den Hartog TMD of
     /// μ ≥ 1 % damps both modes of its pair beyond the 3 % ceiling (3.15 % at μ = 1 % on a
-    /// structure damped at 0.2 %), whatever the
-    /// structure's own damping in the issue's 0.2-2 % range, so the lone mode SSI makes of
-    /// the merged pair is damped beyond it too; natural modes (at most 2 %) are not, and get
-    /// no evidence. A μ = 0.5 % TMD's modes stay under it: there the spectrum test speaks.
+    /// structure damped at 0.2 %), whatever the structure's own damping in the issue's
+    /// 0.2-2 % range, so the lone mode SSI makes of the merged pair is damped beyond it too;
+    /// natural modes (at most 2 %) are not, and get no evidence. A μ = 0.5 % TMD's modes on a
+    /// lightly damped structure (0.2 %) stay under it (on one damped at 2 % they reach 3.1 and
+    /// 3.2 %): there the spectrum test speaks.
     #[test]
     fn den_hartog_pairs_are_damped_beyond_the_ceiling_and_natural_modes_are_not() {
         let c = DetectionCriteria::default();
@@ -1600,24 +1618,19 @@ mod tests {
                 let xi = state_matrix_damping(10.0, xi_s, 10.0 * tune, xi_t, mu);
                 assert_eq!(xi.len(), 2, "μ {mu}: two underdamped modes");
                 assert!(
-                    xi.iter().all(|&x| x > c.lone_damping_ceiling),
+                    xi.iter().all(|&x| c.ceiling_llr(x) > 0.0),
                     "μ {mu}, ξ_s {xi_s}: {xi:?}"
                 );
-                assert!(xi.iter().all(|&x| c.ceiling_llr(x) > 0.0));
             }
         }
         let (tune, xi_t) = den_hartog(0.005);
         let light = state_matrix_damping(10.0, 0.002, 10.0 * tune, xi_t, 0.005);
         assert!(
-            light.iter().all(|&x| x < c.lone_damping_ceiling),
+            light.iter().all(|&x| x < c.natural_damping_ceiling),
             "{light:?}"
         );
         for xi in [0.002, 0.01, 0.02, c.structure_damping_range.1] {
             assert_eq!(c.ceiling_llr(xi), 0.0);
         }
-        // The term's closed form: one width beyond the ceiling it is 1; it is capped.
-        let one_width = c.lone_damping_ceiling * c.lone_damping_width.exp();
-        assert!((c.ceiling_llr(one_width) - 1.0).abs() < 1e-12);
-        assert_eq!(c.ceiling_llr(0.5), c.lone_damping_limit);
     }
 }

@@ -84,8 +84,8 @@ pub struct IdentifySettings {
     pub tail_s: f64,
     /// The most a natural mode of the structure is damped as identified (a damping ratio):
     /// a lone mode of one shape damped beyond it, with 2 or more stations, is read as a TMD
-    /// pair merged into one mode ([`spanlab_identify::DetectionCriteria::lone_damping_ceiling`]).
-    /// 1 turns that test off.
+    /// pair merged into one mode
+    /// ([`spanlab_identify::DetectionCriteria::natural_damping_ceiling`]). 1 turns that test off.
     pub natural_damping_ceiling: f64,
 }
 
@@ -97,7 +97,7 @@ impl Default for IdentifySettings {
             f0_tolerance: 0.05,
             band: [d.band_low, d.band_high],
             tail_s: d.tail_s,
-            natural_damping_ceiling: DetectionCriteria::default().lone_damping_ceiling,
+            natural_damping_ceiling: DetectionCriteria::default().natural_damping_ceiling,
         }
     }
 }
@@ -421,7 +421,7 @@ impl WorkspaceConfig {
     /// The blind decision's criteria with the configured natural-damping ceiling.
     pub fn detection_criteria(&self) -> DetectionCriteria {
         DetectionCriteria {
-            lone_damping_ceiling: self.identify.natural_damping_ceiling,
+            natural_damping_ceiling: self.identify.natural_damping_ceiling,
             ..DetectionCriteria::default()
         }
     }
