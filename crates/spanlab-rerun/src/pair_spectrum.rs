@@ -131,7 +131,7 @@ pub fn log_pair_spectrum(
             marks
                 .iter()
                 .enumerate()
-                .map(|(i, m)| [axes.x(m.0), 4.0 + 6.0 * i as f32]),
+                .map(|(i, m)| [axes.x(m.0), 4.0 + 10.0 * i as f32]),
         )
         .with_labels(marks.iter().map(|m| m.1.clone()))
         .with_colors(marks.iter().map(|m| m.2))
