@@ -7,7 +7,7 @@
 use std::path::PathBuf;
 
 use spanlab_e2e::real_record as real;
-use spanlab_identify::{Verdict, den_hartog};
+use spanlab_identify::{Evidence, Verdict, den_hartog};
 use spanlab_model::{Labels, Unit};
 use spanlab_signal::SensorModel;
 use spanlab_workbench::analysis::{analyse, identify};
@@ -153,12 +153,7 @@ fn the_papers_crossings_as_built_with_the_prior_bare_and_den_hartog_blind() {
         analyze(&cfg, &req("m27_v050_den-hartog.parquet", None), quiet()).expect("analyze");
     let d = retune.runs[0].tmd.as_ref().expect("decision");
     assert!(d.present && d.probability > 0.5, "{d:#?}");
-    assert!(
-        d.evidence
-            .iter()
-            .any(|e| e.test == "damping-ceiling" && e.llr > 0.0),
-        "{d:#?}"
-    );
+    assert!(spoke_for_tmd(&d.evidence, "damping-ceiling"), "{d:#?}");
 }
 
 #[test]
@@ -377,11 +372,14 @@ fn found(o: &&Outcome) -> bool {
     !o.undecided && o.verdict != Verdict::NoTmd
 }
 
+/// The test named `test` spoke for a TMD (a positive log-likelihood ratio).
+fn spoke_for_tmd(evidence: &[Evidence], test: &str) -> bool {
+    evidence.iter().any(|e| e.test == test && e.llr > 0.0)
+}
+
 /// The `merged-pair` test spoke for a TMD.
 fn by_spectrum(o: &&Outcome) -> bool {
-    o.evidence
-        .iter()
-        .any(|e| e.test == "merged-pair" && e.llr > 0.0)
+    spoke_for_tmd(&o.evidence, "merged-pair")
 }
 
 #[test]
@@ -466,9 +464,7 @@ fn light_tuned_tmds_whose_pair_merges_are_found_on_hammer_tests_by_their_decays_
 
 /// The `damping-ceiling` test spoke for a TMD.
 fn by_damping(o: &&Outcome) -> bool {
-    o.evidence
-        .iter()
-        .any(|e| e.test == "damping-ceiling" && e.llr > 0.0)
+    spoke_for_tmd(&o.evidence, "damping-ceiling")
 }
 
 #[test]

@@ -1188,10 +1188,10 @@ fn detect_on_modes(
     // modes may sit off the peak, where the noise's vectors turn).
     let inside = lone.is_some_and(|m| m.frequency_hz * c.merged_band_ratio <= modal.band_hz.1);
     let half_power_mac = lone.zip(merged_spectrum).and_then(|(m, sp)| {
-        let (f_hz, xi) = (m.frequency_hz, m.damping_ratio.unwrap_or(0.0));
+        let f_hz = m.frequency_hz;
         Some(mac(
-            sp.first_vector_near(f_hz * (1.0 - xi))?,
-            sp.first_vector_near(f_hz * (1.0 + xi))?,
+            sp.first_vector_near(f_hz * (1.0 - lone_xi))?,
+            sp.first_vector_near(f_hz * (1.0 + lone_xi))?,
         ))
     });
     let fit_mac = merged.and_then(|f| f.mac);
@@ -1244,7 +1244,8 @@ fn detect_on_modes(
         let damped = lone_damping_llr.is_some_and(|l| l > 0.0);
         evidence.push(Evidence {
             test: "single-mode",
-            llr: llr - merged_llr.unwrap_or(0.0) - ceiling_llr.unwrap_or(0.0),
+            // The lone mode's own share: its damping, capped, less the penalty.
+            llr: lone_base.unwrap_or(llr),
             says: format!(
                 "no pair; the most damped mode, {:.2} Hz at {:.2} %, read as a merged pair",
                 m.frequency_hz,
