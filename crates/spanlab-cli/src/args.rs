@@ -425,8 +425,10 @@ pub struct AnalyzeArgs {
     /// Write the feature table of the analysed records (FILE.parquet or FILE.csv).
     #[arg(long, visible_alias = "features", value_name = "FILE")]
     pub out: Option<PathBuf>,
-    /// Test the records against the model's frozen-time frequency trace of the configured
-    /// crossing (records must start when the mass enters, as `spanlab simulate` writes them).
+    /// Records of the configured crossing (starting when the mass enters, as `spanlab
+    /// simulate` writes them): test them against the model's frozen-time frequency trace and
+    /// decide by model updating of the configured TMD's frequency and damping (set the
+    /// crossing's mass and speed to the record's, e.g. --set moving_mass.speed_m_per_s=0.5).
     #[arg(long)]
     pub trace: bool,
     /// Recording outputs (one recording of every analysed record).

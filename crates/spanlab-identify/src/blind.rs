@@ -312,7 +312,10 @@ pub struct Evidence {
     /// One of [`crate::EVIDENCE_TESTS`]: `shape`, `design`, `damping`, `spectrum`,
     /// `trough`, `structure-damping`, `prior`, `psd-split`, `single-mode`, `damping-ceiling`,
     /// `merged-pair` or `modes`; or `drift`, which adds nothing (its log-likelihood ratio is
-    /// 0: a pair that drifts leaves the record undecided), so it has no column.
+    /// 0: a pair that drifts leaves the record undecided), so it has no column; or
+    /// `model-updating`, the only test of `analyze --trace`'s decision
+    /// ([`crate::updating`]), which has no column either (record rows describe the blind
+    /// decision).
     pub test: &'static str,
     /// Its log-likelihood ratio (TMD over bare).
     pub llr: f64,
@@ -1454,6 +1457,25 @@ fn detect_on_modes(
     }
 }
 
+/// The verdict on a found TMD `s`: detuned when f_t / f_opt is off by more than
+/// `c.tuning_tolerance`, else under- or over-damped outside `c.damping_band` of ξ_t / ξ_opt,
+/// else well tuned.
+pub(crate) fn verdict_of(s: &TwoDof, c: &DetectionCriteria) -> Verdict {
+    let q = s.tuning_ratio();
+    let d = s.damping_over_optimal();
+    if q < 1.0 - c.tuning_tolerance {
+        Verdict::DetunedLow
+    } else if q > 1.0 + c.tuning_tolerance {
+        Verdict::DetunedHigh
+    } else if d < c.damping_band.0 {
+        Verdict::UnderDamped
+    } else if d > c.damping_band.1 {
+        Verdict::OverDamped
+    } else {
+        Verdict::WellTuned
+    }
+}
+
 /// The decision "TMD present" for the fitted structure + TMD `s`, its 90 % intervals drawn
 /// about the two modes `(lo_m, hi_m)`; `reason` names where the pair came from.
 #[allow(clippy::too_many_arguments)]
@@ -1470,17 +1492,7 @@ fn tmd_found(
     let iv = intervals(lo_m, hi_m, s.structure_damping_ratio, prior, c);
     let q = s.tuning_ratio();
     let d = s.damping_over_optimal();
-    let verdict = if q < 1.0 - c.tuning_tolerance {
-        Verdict::DetunedLow
-    } else if q > 1.0 + c.tuning_tolerance {
-        Verdict::DetunedHigh
-    } else if d < c.damping_band.0 {
-        Verdict::UnderDamped
-    } else if d > c.damping_band.1 {
-        Verdict::OverDamped
-    } else {
-        Verdict::WellTuned
-    };
+    let verdict = verdict_of(&s, c);
     let (f_opt, xi_opt) = den_hartog(s.mass_ratio);
     TmdDecision {
         present: true,

@@ -32,6 +32,7 @@ pub mod merged_pair;
 pub mod record_features;
 mod trace;
 pub mod two_dof;
+pub mod updating;
 
 pub use analysis::{AnalysisConfig, ChannelAnalysis, Fundamental, Spectra};
 pub use blind::{
@@ -49,3 +50,4 @@ pub use features::{
 pub use record_features::{Cell, EVIDENCE_TESTS, RECORD_SCHEMA, RecordFeatures, record_features};
 pub use trace::{Trace, trace_contrast_db};
 pub use two_dof::{PairPoles, TwoDof, den_hartog, fitted_spectrum, invert_pair};
+pub use updating::{TmdUpdate, UpdatingError, UpdatingSettings, update_tmd};

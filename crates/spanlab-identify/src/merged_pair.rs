@@ -348,7 +348,7 @@ const NM_COST_TOLERANCE: f64 = 1e-3;
 
 /// Nelder–Mead from `start` (unbounded coordinates), steps of `step` along each axis: the
 /// best point and its cost.
-fn minimise<C>(cost: C, start: &[f64], step: f64, iters: u64) -> Option<(Vec<f64>, f64)>
+pub(crate) fn minimise<C>(cost: C, start: &[f64], step: f64, iters: u64) -> Option<(Vec<f64>, f64)>
 where
     C: CostFunction<Param = Vec<f64>, Output = f64>,
 {

@@ -11,12 +11,12 @@ fn fmt_hz(v: Option<f64>) -> String {
 }
 
 /// The per-channel PSD evidence as Markdown: the record's decision (the PSD tests' own,
-/// or with `blind` the blind decision's probability, detailed below it), then one table
+/// or with `decided` the TMD decision's probability, detailed below it), then one table
 /// row per channel.
-pub fn markdown(title: &str, f0_hz: f64, r: &RecordResult, blind: bool) -> String {
-    let decision = if blind {
+pub fn markdown(title: &str, f0_hz: f64, r: &RecordResult, decided: bool) -> String {
+    let decision = if decided {
         format!(
-            "**TMD {}** — probability {:.2} (the blind decision, below). PSD split evidence \
+            "**TMD {}** — probability {:.2} (the decision, below). PSD split evidence \
              per channel, scored against f_s = {f0_hz:.2} Hz:",
             if r.tmd_present {
                 "present"
@@ -57,7 +57,7 @@ pub fn markdown(title: &str, f0_hz: f64, r: &RecordResult, blind: bool) -> Strin
     md
 }
 
-/// The blind decision as Markdown: verdict and probability, the estimates with their
+/// The TMD decision (blind, or the model updating's) as Markdown: verdict and probability, the estimates with their
 /// 90 % intervals, and each test's log-likelihood ratio.
 pub fn decision_markdown(d: &TmdDecision) -> String {
     let mut md = format!(
@@ -95,7 +95,7 @@ pub fn decision_markdown(d: &TmdDecision) -> String {
     md
 }
 
-/// Logs `r` under `{prefix}/identification`: `summary` (Markdown, with the blind
+/// Logs `r` under `{prefix}/identification`: `summary` (Markdown, with the TMD
 /// decision when given, and whether it is the record's decision), `score`, `tmd_present`
 /// (1 or 0), `f0_hz`, `tmd/probability`, and
 /// per channel `{channel}/{score,f_low_hz,f_high_hz,f_tmd_est_hz,mass_ratio_est}` where
@@ -112,7 +112,7 @@ pub fn log_identification(
     let psd = markdown(title, f0_hz, r, tmd.is_some_and(|t| t.1));
     let mut md = psd.clone();
     if let Some((d, decides)) = tmd {
-        // When the blind decision is the record's, it comes first, under the title.
+        // When the TMD decision is the record's, it comes first, under the title.
         md = if decides {
             let (head, table) = psd.split_once("**TMD").unwrap_or(("", psd.as_str()));
             format!("{head}{}\n**TMD{table}", decision_markdown(d))

@@ -33,12 +33,13 @@ pub fn identify_config(cfg: &WorkspaceConfig, run: &Run) -> Result<IdentifyConfi
     })
 }
 
-/// Identifies `run` from its channels on the structure: the blind decision on its modes
-/// (`run.tmd`) and the per-channel PSD evidence (`run.identification`). A measured
-/// record's `tmd_present` and `score` are the blind decision's probability; with
-/// `use_trace`, the model-based tests of a record on the model's clock decide instead (the
-/// run's trace joins the per-channel tests), as they do for the workbench's own
-/// simulations.
+/// Identifies `run` from its channels on the structure: the TMD decision (`run.tmd`) and
+/// the per-channel PSD evidence (`run.identification`). A measured record's decision is
+/// the blind one on its modes; with `use_trace`, a record of the configured crossing on
+/// the model's clock, it is the configured TMD's model updating
+/// ([`crate::detection::update`]), and the run's trace joins the per-channel tests. A
+/// measured record's `tmd_present` and `score` are the decision's; a simulated run's stay
+/// the per-channel tests' against the model's f_s.
 pub fn identify(cfg: &WorkspaceConfig, run: &mut Run, use_trace: bool) -> Result<()> {
     // A record the modal analysis cannot take (too short for its lags, say) is undecided,
     // not an error: its PSD evidence is still computed.
@@ -85,14 +86,18 @@ pub fn identify(cfg: &WorkspaceConfig, run: &mut Run, use_trace: bool) -> Result
     }
     .with_context(|| format!("identifying run `{}`", run.id()))?;
     let decision = match (blind, &modes) {
+        // A measured record of the configured crossing: the configured TMD updated on it.
+        _ if use_trace && run.simulation.is_none() => crate::detection::update(cfg, run)
+            .with_context(|| format!("analysing run `{}`", run.id()))?,
         (Some(d), _) => d,
         (None, Ok(m)) => crate::detection::decide(cfg, run, m, Some(&result)),
         (None, Err(d)) => d.clone(),
     };
     // A simulated run's record-level decision stays the PSD tests' against the model's f_s
-    // (the workbench knows that structure); a measured record's is the blind decision.
-    run.decided_by_modes = !use_trace && run.simulation.is_none();
-    if run.decided_by_modes {
+    // (the workbench knows that structure); a measured record's is the TMD decision (blind,
+    // or with the trace the model updating).
+    run.tmd_decides = run.simulation.is_none();
+    if run.tmd_decides {
         result.tmd_present = decision.present;
         result.score = decision.probability;
     }

@@ -90,7 +90,7 @@ pub fn measured_run(
         modes: None,
         tmd: None,
         decision_modes: None,
-        decided_by_modes: false,
+        tmd_decides: false,
     }
 }
 

@@ -1,7 +1,11 @@
 //! The blind TMD decision of a run: the modes of its structure channels (the `[modal]`
-//! settings), then [`spanlab_identify::detect_tmd`] with the run's f0 prior, if any.
+//! settings), then [`spanlab_identify::detect_tmd`] with the run's f0 prior, if any; or,
+//! with `--trace` on a measured record, the configured TMD updated on the configured
+//! crossing ([`spanlab_identify::update_tmd`]).
 
-use spanlab_identify::{PsdSplit, RecordResult, StructureSignals, TmdDecision, detect_tmd};
+use spanlab_identify::{
+    PsdSplit, RecordResult, StructureSignals, TmdDecision, UpdatingSettings, detect_tmd, update_tmd,
+};
 use spanlab_modal::ModalResult;
 
 use crate::config::WorkspaceConfig;
@@ -54,4 +58,23 @@ pub fn decide(
         split,
         &cfg.detection_criteria(),
     )
+}
+
+/// The decision on a measured `run` of the configured crossing by model updating: the
+/// configured scenario's first TMD (its mass and position kept) fitted in frequency and
+/// damping to the record's station channels, sample by sample.
+pub fn update(cfg: &WorkspaceConfig, run: &Run) -> Result<TmdDecision> {
+    let channels: Vec<(&str, &[f64])> = run
+        .record
+        .structure_channels()
+        .map(|c| (c.name.as_str(), c.samples.as_slice()))
+        .collect();
+    let update = update_tmd(
+        &cfg.scenario,
+        &channels,
+        run.record.fs_hz,
+        &UpdatingSettings::default(),
+    )
+    .map_err(|e| crate::error::invalid(format!("model updating (--trace): {e}")))?;
+    Ok(update.decision(&cfg.detection_criteria()))
 }

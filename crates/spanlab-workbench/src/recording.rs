@@ -115,7 +115,7 @@ pub fn run_data<'a>(cfg: &WorkspaceConfig, run: &'a Run, prefix: String) -> Resu
             .map(|t| model_tracks(t, has_tmd))
             .unwrap_or_default(),
         identification: run.identification.as_ref().map(|i| (run.identify.f0_hz, i)),
-        tmd: run.tmd.as_ref().map(|d| (d, run.decided_by_modes)),
+        tmd: run.tmd.as_ref().map(|d| (d, run.tmd_decides)),
         scene: cfg.scene_options(),
         modes: run
             .modes

@@ -51,12 +51,13 @@ pub struct Run {
     pub identification: Option<RecordResult>,
     /// The operational modal analysis, after a `modes` stage.
     pub modes: Option<spanlab_modal::ModalResult>,
-    /// The blind TMD decision on the structure's modes, after an identification.
+    /// The TMD decision, after an identification: the blind decision on the structure's
+    /// modes, or with `--trace` on a measured record the configured TMD's model updating.
     pub tmd: Option<spanlab_identify::TmdDecision>,
     /// The structure channels' modes the blind decision used (None: none was possible).
     pub decision_modes: Option<spanlab_modal::ModalResult>,
     /// Whether `tmd` is the record's decision (`identification.tmd_present`, `score`).
-    pub decided_by_modes: bool,
+    pub tmd_decides: bool,
 }
 
 impl Run {

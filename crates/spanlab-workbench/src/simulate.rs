@@ -146,7 +146,7 @@ pub fn simulated_run(
         modes: None,
         tmd: None,
         decision_modes: None,
-        decided_by_modes: false,
+        tmd_decides: false,
     })
 }
 

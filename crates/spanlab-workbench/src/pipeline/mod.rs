@@ -165,7 +165,7 @@ fn sensor_stage(cfg: &WorkspaceConfig, runs: &mut [Run], st: &spec::SensorStage)
         run.modes = None;
         run.tmd = None;
         run.decision_modes = None;
-        run.decided_by_modes = false;
+        run.tmd_decides = false;
     }
     Ok(())
 }

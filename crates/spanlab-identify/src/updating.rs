@@ -1,0 +1,492 @@
+//! Model updating of the configured TMD on a record of the model's own crossing
+//! (`analyze --trace`): which TMD frequency and damping make the simulated crossing's
+//! station spectra match the record's?
+//!
+//! The blind decision reads modes, and under a heavy moving mass a heavily damped TMD's
+//! pair is no mode at all (the paper's Den Hartog retune, ξ_t 0.27: SSI finds nothing near
+//! it). A lab span whose beam, crossing and TMD mass and position are known can instead be
+//! updated: the configured scenario is simulated with the first TMD's mass and position and
+//! a trial (f_t, ξ_t), and the trial whose Welch spectra at the stations fit the record's
+//! best is the estimate. The alternative is the same crossing without the TMDs.
+//!
+//! The fit compares the records sample by sample, the record being on the model's clock
+//! (t = 0 when the mass enters): with the residuals Gaussian and white, of one unknown
+//! variance profiled out, −ln L = (N/2) ln(RSS/N) over the N samples of all channels. (A
+//! fit of Welch spectra was tried first on the paper's four Den Hartog crossings: its
+//! optimum moved by a factor of two in f_t with the Welch segment's length, a crossing's
+//! 10–20 s giving too few and too scattered lines.) The search is a grid over ln(f_t / f_s)
+//! and ln ξ_t, then Nelder–Mead from its best point; the 90 % intervals are the Laplace
+//! approximation about the optimum (the inverse Hessian of −ln L in (ln f_t, ln ξ_t), by
+//! central differences), which the profiled variance makes honest about the model's own
+//! misfit on a measured record. The decision's log-likelihood ratio is the bare model's
+//! −ln L less the TMD's, less the Schwarz penalty of the TMD's two parameters (ln N).
+//! Not searched: a time shift between the record and the model's clock, the crossing's
+//! speed and mass, and the beam's own frequency and damping (all as configured).
+
+use argmin::core::{CostFunction, Error};
+use spanlab_model::beam::Modes;
+use spanlab_model::{
+    ModelError, Place, ResponseFields, Scenario, SolverOptions, frozen_modes, simulate,
+};
+use spanlab_signal::sensor::decimate;
+
+use crate::blind::{DetectionCriteria, Estimate, Evidence, TmdDecision, verdict_of};
+use crate::merged_pair::minimise;
+use crate::two_dof::{TwoDof, den_hartog};
+
+/// What the update searches.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UpdatingSettings {
+    /// f_t / f_s searched (f_s the bare model's fundamental).
+    pub tuning_range: (f64, f64),
+    /// ξ_t searched.
+    pub damping_range: (f64, f64),
+    /// Grid points along ln f_t and along ln ξ_t.
+    pub grid: (usize, usize),
+}
+
+impl Default for UpdatingSettings {
+    fn default() -> Self {
+        Self {
+            tuning_range: (0.5, 1.5),
+            damping_range: (0.002, 0.5),
+            grid: (41, 13),
+        }
+    }
+}
+
+/// Why an update could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum UpdatingError {
+    /// The configured scenario does not simulate.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// The record does not match the configured crossing.
+    #[error("{0}")]
+    Mismatch(String),
+}
+
+/// The updated TMD: estimates, the fit's log-likelihood ratio over the bare model, and
+/// what it compared.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TmdUpdate {
+    /// The bare model's fundamental, Hz.
+    pub f_structure_hz: f64,
+    /// The bare model's first-mode damping ratio.
+    pub structure_damping_ratio: f64,
+    /// The configured TMD's modal mass ratio on the first mode, m_t φ₁(x_t)² (φ mass-normalised).
+    pub mass_ratio: f64,
+    /// f_t, Hz, with its 90 % interval.
+    pub f_tmd_hz: Estimate,
+    /// ξ_t (referred to f_t), with its 90 % interval.
+    pub tmd_damping_ratio: Estimate,
+    /// Bare −ln L less the TMD's, less ln n (Schwarz, two parameters).
+    pub log_likelihood_ratio: f64,
+    /// Samples compared (all channels).
+    pub samples: usize,
+    /// Channels compared.
+    pub channels: usize,
+}
+
+/// The record and the model's frame to compare it in.
+struct Problem<'a> {
+    scenario: &'a Scenario,
+    /// Indices of the record's channels among the simulated stations.
+    stations: Vec<usize>,
+    /// Each channel's samples (all of one length).
+    measured: Vec<&'a [f64]>,
+    decimation: usize,
+    f_structure_hz: f64,
+    /// The grid's bounds in (ln f_t, ln ξ_t).
+    bounds: [(f64, f64); 2],
+}
+
+impl Problem<'_> {
+    /// −ln L of the scenario with its first TMD at (f_t, ξ_t), or of the bare one (None).
+    fn nll(&self, tmd: Option<(f64, f64)>) -> Result<f64, UpdatingError> {
+        let mut s = self.scenario.clone();
+        match tmd {
+            Some((f_hz, xi)) => {
+                let t = &mut s.tmds[0];
+                t.frequency_hz = Some(f_hz);
+                t.stiffness_n_per_m = None;
+                t.damping_ratio = xi;
+                s.tmds.truncate(1);
+            }
+            None => s.tmds.clear(),
+        }
+        let r = simulate(
+            &s,
+            &SolverOptions {
+                fields: ResponseFields::Channels,
+                ..SolverOptions::default()
+            },
+        )?;
+        let (mut rss, mut n) = (0.0, 0usize);
+        for (&i, a) in self.stations.iter().zip(&self.measured) {
+            let full = &r.stations[i].acceleration_m_per_s2;
+            let model = if self.decimation > 1 {
+                decimate(full, self.decimation)
+            } else {
+                full.clone()
+            };
+            for (k, &x) in a.iter().enumerate() {
+                let e = x - model.get(k).copied().unwrap_or(0.0);
+                rss += e * e;
+            }
+            n += a.len();
+        }
+        let n = n as f64;
+        Ok(0.5 * n * (rss / n).max(f64::MIN_POSITIVE).ln())
+    }
+
+    fn clamp(&self, u: &[f64]) -> (f64, f64) {
+        let [(a0, a1), (b0, b1)] = self.bounds;
+        (u[0].clamp(a0, a1).exp(), u[1].clamp(b0, b1).exp())
+    }
+}
+
+impl CostFunction for &Problem<'_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+
+    fn cost(&self, u: &Self::Param) -> Result<f64, Error> {
+        let [(a0, a1), (b0, b1)] = self.bounds;
+        // Outside the searched box: the box's edge, made worse by the distance.
+        let out = (a0 - u[0]).max(0.0)
+            + (u[0] - a1).max(0.0)
+            + (b0 - u[1]).max(0.0)
+            + (u[1] - b1).max(0.0);
+        let nll = self.nll(Some(self.clamp(u)))?;
+        Ok(nll + 1e3 * out)
+    }
+}
+
+/// Updates the first TMD of `scenario` (its mass and position kept) on the record's
+/// structure `channels` (name, acceleration in m/s², sampled at `fs_hz` on the model's
+/// clock: t = 0 when the mass enters). Every channel must name a station of the scenario
+/// (one named as a configured TMD is left out),
+/// the record must last as long as the configured crossing (within 10 %), and `fs_hz` must
+/// divide the model's output rate 1/`time.dt_s`.
+pub fn update_tmd(
+    scenario: &Scenario,
+    channels: &[(&str, &[f64])],
+    fs_hz: f64,
+    settings: &UpdatingSettings,
+) -> Result<TmdUpdate, UpdatingError> {
+    if scenario.tmds.is_empty() {
+        return Err(UpdatingError::Mismatch(
+            "the configuration has no [[tmds]] entry: model updating fits the frequency and \
+             damping of the first TMD at its configured mass and position; add one"
+                .into(),
+        ));
+    }
+    if !scenario.crossing() {
+        return Err(UpdatingError::Mismatch(
+            "moving_mass.mass_kg = 0: model updating compares a record with the configured \
+             crossing; configure the crossing's mass and speed"
+                .into(),
+        ));
+    }
+    let names: Vec<String> = scenario
+        .output_stations()
+        .into_iter()
+        .map(|(n, _, _)| n)
+        .collect();
+    // A channel named as a configured TMD is that TMD's mass, not the structure: left out.
+    let tmd_names: Vec<String> = scenario
+        .tmds
+        .iter()
+        .enumerate()
+        .map(|(j, t)| {
+            if t.name.is_empty() {
+                format!("tmd{}", j + 1)
+            } else {
+                t.name.clone()
+            }
+        })
+        .collect();
+    let channels: Vec<(&str, &[f64])> = channels
+        .iter()
+        .filter(|(c, _)| !tmd_names.iter().any(|n| n == c))
+        .copied()
+        .collect();
+    if channels.is_empty() {
+        return Err(UpdatingError::Mismatch(
+            "the record has no structure channel to compare (only TMD channels): give the \
+             stations' channels"
+                .into(),
+        ));
+    }
+    let stations = channels
+        .iter()
+        .map(|(c, _)| {
+            names.iter().position(|n| n == c).ok_or_else(|| {
+                UpdatingError::Mismatch(format!(
+                    "record channel `{c}` is not a configured station ({}): name the \
+                     [[stations]] as the record's channels",
+                    names.join(", ")
+                ))
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let fs_model_hz = 1.0 / scenario.time.dt_s;
+    let decimation = (fs_model_hz / fs_hz).round() as usize;
+    if decimation == 0 || (decimation as f64 * fs_hz / fs_model_hz - 1.0).abs() > 1e-6 {
+        return Err(UpdatingError::Mismatch(format!(
+            "the record's {fs_hz} Hz does not divide the model's output rate {fs_model_hz} Hz \
+             (time.dt_s): set time.dt_s to a divisor of 1/{fs_hz} s"
+        )));
+    }
+    let samples = channels.iter().map(|(_, a)| a.len()).min().unwrap_or(0);
+    let record_s = samples as f64 / fs_hz;
+    let model_s = scenario.duration_s();
+    if (record_s / model_s - 1.0).abs() > 0.1 {
+        return Err(UpdatingError::Mismatch(format!(
+            "the record lasts {record_s:.1} s, the configured crossing {model_s:.1} s \
+             (L / moving_mass.speed_m_per_s + time.free_vibration_s): set \
+             moving_mass.speed_m_per_s and time.free_vibration_s to the record's (e.g. \
+             --set moving_mass.speed_m_per_s=0.5)"
+        )));
+    }
+    let bare = frozen_modes(scenario, None, false)?;
+    let f_s = bare.frequencies_hz[0];
+    let xi_s = bare.damping_ratios.first().copied().unwrap_or(0.0);
+    let p = Problem {
+        scenario,
+        stations,
+        measured: channels.iter().map(|(_, a)| &a[..samples]).collect(),
+        decimation,
+        f_structure_hz: f_s,
+        bounds: [
+            (
+                (settings.tuning_range.0 * f_s).ln(),
+                (settings.tuning_range.1 * f_s).ln(),
+            ),
+            (settings.damping_range.0.ln(), settings.damping_range.1.ln()),
+        ],
+    };
+    let compared = samples * p.stations.len();
+    let nll_bare = p.nll(None)?;
+    // The grid, then Nelder–Mead from its best point.
+    let (nf, nx) = (settings.grid.0.max(2), settings.grid.1.max(2));
+    let [(a0, a1), (b0, b1)] = p.bounds;
+    let mut best = (f64::INFINITY, vec![a0, b0]);
+    for i in 0..nf {
+        for j in 0..nx {
+            let u = vec![
+                a0 + (a1 - a0) * i as f64 / (nf - 1) as f64,
+                b0 + (b1 - b0) * j as f64 / (nx - 1) as f64,
+            ];
+            let c = p.nll(Some(p.clamp(&u)))?;
+            if c < best.0 {
+                best = (c, u);
+            }
+        }
+    }
+    let step = 0.5 * ((a1 - a0) / (nf - 1) as f64).min((b1 - b0) / (nx - 1) as f64);
+    let (u, nll_tmd) = minimise(&p, &best.1, step, 80)
+        .filter(|(_, c)| *c <= best.0)
+        .unwrap_or((best.1.clone(), best.0));
+    let (f_t, xi_t) = p.clamp(&u);
+    let [sf, sx] = laplace_sigmas(&p, &[f_t.ln(), xi_t.ln()], nll_tmd)?;
+    let z90 = 1.6449;
+    let interval = |v: f64, s: f64| Estimate {
+        value: v,
+        lo: v * (-z90 * s).exp(),
+        hi: v * (z90 * s).exp(),
+    };
+    let tmd = &scenario.tmds[0];
+    let key = "tmds.0";
+    let place = scenario.resolve_place(
+        key,
+        &Place::from_keys(key, tmd.position_m, tmd.point.as_deref())?,
+        true,
+    )?;
+    let modes = if scenario.is_modal() {
+        Modes::modal(&scenario.structure)
+    } else {
+        Modes::new(&scenario.beam)
+    };
+    let phi = modes.phi_of(key, &place)?[0];
+    Ok(TmdUpdate {
+        f_structure_hz: p.f_structure_hz,
+        structure_damping_ratio: xi_s,
+        mass_ratio: tmd.mass_kg * phi * phi,
+        f_tmd_hz: interval(f_t, sf),
+        tmd_damping_ratio: interval(xi_t, sx),
+        log_likelihood_ratio: nll_bare - nll_tmd - (compared as f64).ln(),
+        samples: compared,
+        channels: p.stations.len(),
+    })
+}
+
+/// Standard deviations of (ln f_t, ln ξ_t) from the inverse Hessian of −ln L at `u`, by
+/// central differences of 0.01 in each; a direction without curvature (or a Hessian that is
+/// not positive definite) gets the searched box's half-width.
+fn laplace_sigmas(p: &Problem<'_>, u: &[f64], c0: f64) -> Result<[f64; 2], UpdatingError> {
+    let h = 0.01;
+    let nll = |d0: f64, d1: f64| p.nll(Some(p.clamp(&[u[0] + d0, u[1] + d1])));
+    let h00 = (nll(h, 0.0)? - 2.0 * c0 + nll(-h, 0.0)?) / (h * h);
+    let h11 = (nll(0.0, h)? - 2.0 * c0 + nll(0.0, -h)?) / (h * h);
+    let h01 = (nll(h, h)? - nll(h, -h)? - nll(-h, h)? + nll(-h, -h)?) / (4.0 * h * h);
+    let det = h00 * h11 - h01 * h01;
+    let [(a0, a1), (b0, b1)] = p.bounds;
+    let wide = [(a1 - a0) / 2.0, (b1 - b0) / 2.0];
+    if !(h00 > 0.0 && h11 > 0.0 && det > 0.0) {
+        return Ok(wide);
+    }
+    Ok([
+        (h11 / det).sqrt().min(wide[0]),
+        (h00 / det).sqrt().min(wide[1]),
+    ])
+}
+
+impl TmdUpdate {
+    /// The decision this update makes: a TMD when the log-likelihood ratio is positive, at
+    /// probability logistic(ratio) (equal prior odds; not calibrated on field draws), its
+    /// verdict from `c`'s tuning tolerance and damping band.
+    pub fn decision(&self, c: &DetectionCriteria) -> TmdDecision {
+        let llr = self.log_likelihood_ratio;
+        let probability = crate::logistic(llr);
+        let sys = TwoDof {
+            f_structure_hz: self.f_structure_hz,
+            structure_damping_ratio: self.structure_damping_ratio,
+            f_tmd_hz: self.f_tmd_hz.value,
+            tmd_damping_ratio: self.tmd_damping_ratio.value,
+            mass_ratio: self.mass_ratio,
+        };
+        let (f_opt, xi_opt) = den_hartog(self.mass_ratio);
+        let says = format!(
+            "the configured crossing simulated with the TMD at {:.2} Hz, ξ_t {:.1} % fits the \
+             record ({} samples, {} channels) better than without it by {:.1} in \
+             log-likelihood less the Schwarz penalty",
+            self.f_tmd_hz.value,
+            100.0 * self.tmd_damping_ratio.value,
+            self.samples,
+            self.channels,
+            llr
+        );
+        let evidence = vec![Evidence {
+            test: "model-updating",
+            llr,
+            says,
+        }];
+        if llr <= 0.0 {
+            return TmdDecision {
+                log_likelihood_ratio: llr,
+                probability,
+                verdict: crate::blind::Verdict::NoTmd,
+                reason: "model updating: the configured crossing without its TMD fits the \
+                         record as well as with any TMD searched"
+                    .into(),
+                ..TmdDecision::undecided(String::new(), evidence)
+            };
+        }
+        let q = sys.tuning_ratio();
+        let d = sys.damping_over_optimal();
+        let scale = |e: Estimate, v: f64| Estimate {
+            value: v,
+            lo: e.lo / e.value * v,
+            hi: e.hi / e.value * v,
+        };
+        TmdDecision {
+            present: true,
+            probability,
+            verdict: verdict_of(&sys, c),
+            reason: format!(
+                "model updating: the configured TMD (modal mass ratio {:.3} at its station) fits \
+                 at f_t {:.2} Hz (f_opt {:.2} Hz) and ξ_t {:.1} % (ξ_opt {:.1} %) on the \
+                 configured beam's f_s {:.2} Hz (f_s and μ as configured, not fitted)",
+                self.mass_ratio,
+                self.f_tmd_hz.value,
+                f_opt * self.f_structure_hz,
+                100.0 * self.tmd_damping_ratio.value,
+                100.0 * xi_opt,
+                self.f_structure_hz
+            ),
+            log_likelihood_ratio: llr,
+            f_structure_hz: Some(Estimate {
+                value: self.f_structure_hz,
+                lo: self.f_structure_hz,
+                hi: self.f_structure_hz,
+            }),
+            f_tmd_hz: Some(self.f_tmd_hz),
+            modal_mass_ratio: Some(Estimate {
+                value: self.mass_ratio,
+                lo: self.mass_ratio,
+                hi: self.mass_ratio,
+            }),
+            tmd_damping_ratio: Some(self.tmd_damping_ratio),
+            tuning_ratio: Some(scale(self.f_tmd_hz, q)),
+            damping_over_optimal: Some(scale(self.tmd_damping_ratio, d)),
+            structure_damping_ratio: Some(self.structure_damping_ratio),
+            ..TmdDecision::undecided(String::new(), evidence)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use spanlab_signal::SensorModel;
+
+    /// The scenario's station accelerations through the G-Link-200 model (its noise and
+    /// quantisation), as a record of it would read.
+    fn measured(s: &Scenario) -> Vec<(String, Vec<f64>)> {
+        let r = simulate(s, &SolverOptions::default()).expect("simulate");
+        let sensor = SensorModel::default();
+        r.stations
+            .iter()
+            .enumerate()
+            .map(|(k, st)| {
+                let a = sensor
+                    .measure(&st.acceleration_m_per_s2, 1.0 / s.time.dt_s, 7 + k as u64)
+                    .expect("measure");
+                (st.name.clone(), a)
+            })
+            .collect()
+    }
+
+    fn update(configured: &Scenario, record: &[(String, Vec<f64>)]) -> TmdUpdate {
+        let channels: Vec<(&str, &[f64])> = record
+            .iter()
+            .map(|(n, a)| (n.as_str(), a.as_slice()))
+            .collect();
+        update_tmd(
+            configured,
+            &channels,
+            SensorModel::default().sample_rate_hz,
+            &UpdatingSettings::default(),
+        )
+        .expect("update")
+    }
+
+    #[test]
+    fn a_light_den_hartog_tmd_is_recovered_and_a_bare_span_is_not_given_one() {
+        // A TMD of a tenth of the paper's mass (μ_m ≈ 0.047) at Den Hartog's optimum on the
+        // bare beam's f_s: its pair merges into one plateau, which a mode reading misses.
+        let mut s = Scenario::default();
+        let f_s = frozen_modes(&s, None, false).expect("eigen").frequencies_hz[0];
+        let t = &mut s.tmds[0];
+        t.mass_kg = 2.78;
+        let mu = 2.78 * 2.0 / (7650.0 * 26e-4 * 5.83)
+            * (std::f64::consts::PI * 2.70 / 5.83).sin().powi(2);
+        let (f_ratio, xi_opt) = den_hartog(mu);
+        t.frequency_hz = Some(f_ratio * f_s);
+        t.stiffness_n_per_m = None;
+        t.damping_ratio = xi_opt;
+        let u = update(&s, &measured(&s));
+        assert!((u.mass_ratio / mu - 1.0).abs() < 1e-6, "μ {}", u.mass_ratio);
+        let ft = u.f_tmd_hz.value;
+        assert!((ft / (f_ratio * f_s) - 1.0).abs() < 0.03, "f_t {ft}");
+        let xi = u.tmd_damping_ratio.value;
+        assert!((xi / xi_opt - 1.0).abs() < 0.25, "ξ_t {xi} vs {xi_opt}");
+        assert!(u.log_likelihood_ratio > 0.0, "{u:?}");
+        // The same crossing without the TMD, against a configuration that has one.
+        let mut bare = s.clone();
+        bare.tmds.clear();
+        let u = update(&s, &measured(&bare));
+        assert!(u.log_likelihood_ratio < 0.0, "{u:?}");
+    }
+}

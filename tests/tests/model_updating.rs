@@ -1,0 +1,115 @@
+//! Model updating (`analyze --trace` on a measured record): the configured TMD's frequency
+//! and damping fitted on the configured crossing, checked on the paper's reference records
+//! against their manifest's labels (the parameters they were simulated with, before the
+//! G-Link-200 noise and quantisation) and against the closed-form modal mass ratio.
+
+use std::f64::consts::PI;
+use std::path::PathBuf;
+
+use spanlab_identify::{Verdict, den_hartog};
+use spanlab_workbench::analysis::{analyse, identify};
+use spanlab_workbench::analyze::{measured_run, run_identify};
+use spanlab_workbench::load::{LoadRequest, load_records};
+use spanlab_workbench::{Log, Verbosity, WorkspaceConfig};
+
+fn manifest() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../datasets/paper-reference/manifest.toml")
+}
+
+/// The TMD's modal mass ratio on the paper beam's first mode, from the beam's data
+/// (DESIGN.md §3): m_t φ₁(x_t)² with φ₁ = √(2/(ρAL)) sin(πx/L).
+fn paper_modal_mass_ratio() -> f64 {
+    let (l, x, m_t) = (5.83, 2.70, 27.8);
+    let beam_kg = 7650.0 * 26e-4 * l;
+    m_t * 2.0 / beam_kg * (PI * x / l).sin().powi(2)
+}
+
+#[test]
+fn the_papers_den_hartog_retune_and_as_built_tmd_are_found_by_model_updating() {
+    let records = load_records(
+        &LoadRequest {
+            files: vec![manifest()],
+            ..LoadRequest::default()
+        },
+        Log(Verbosity::Quiet),
+    )
+    .expect("manifest");
+    assert_eq!(records.len(), 10);
+    let mu = paper_modal_mass_ratio();
+    let mut retunes = 0;
+    for rec in records {
+        let labels = rec.labels.clone();
+        let id = rec.id.clone();
+        let mut cfg = WorkspaceConfig::default();
+        cfg.scenario.moving_mass.mass_kg = labels.mass_kg.expect("mass label");
+        cfg.scenario.moving_mass.speed_m_per_s = labels.speed_m_per_s.expect("speed label");
+        let ident = run_identify(&cfg, None, None, None).expect("identify settings");
+        let mut run = measured_run(rec, id.clone(), ident, None);
+        analyse(&cfg, &mut run).expect("spectra");
+        identify(&cfg, &mut run, true).expect("model updating");
+        let d = run.tmd.as_ref().expect("decision");
+        assert_eq!(d.evidence[0].test, "model-updating", "{id}: {d:#?}");
+        if labels.tmd_present != Some(true) {
+            assert!(!d.present && d.probability < 0.5, "{id}: {d:#?}");
+            assert_eq!(d.verdict, Verdict::NoTmd);
+            continue;
+        }
+        assert!(d.present && d.probability > 0.99, "{id}: {d:#?}");
+        let (ft, xi) = (
+            labels.tmd_frequency_hz.expect("f_t label"),
+            labels.tmd_damping_ratio.expect("ξ_t label"),
+        );
+        let ft_hat = d.f_tmd_hz.expect("f_t").value;
+        let xi_hat = d.tmd_damping_ratio.expect("ξ_t").value;
+        let mu_hat = d.modal_mass_ratio.expect("μ").value;
+        assert!(
+            (ft_hat / ft - 1.0).abs() < 0.04,
+            "{id}: f_t {ft_hat} vs {ft}"
+        );
+        assert!(
+            (xi_hat / xi - 1.0).abs() < 0.15,
+            "{id}: ξ_t {xi_hat} vs {xi}"
+        );
+        assert!((mu_hat / mu - 1.0).abs() < 0.01, "{id}: μ {mu_hat} vs {mu}");
+        if xi > 0.1 {
+            // The paper's retune (f_t 7.90 Hz, ξ_t 0.27) takes μ = m_t/(ρAL) = 0.24, the
+            // beam's whole mass; against the modal μ_m ≈ 0.47 at the TMD's station Den
+            // Hartog's optimum is f_s/(1 + μ_m) ≈ 6.65 Hz, so the retune is tuned high.
+            retunes += 1;
+            let f_s = d.f_structure_hz.expect("f_s").value;
+            let f_opt = den_hartog(mu).0 * f_s;
+            assert!(ft / f_opt > 1.15, "{id}: f_opt {f_opt}");
+            assert_eq!(d.verdict, Verdict::DetunedHigh, "{id}: {}", d.reason);
+        }
+    }
+    assert_eq!(retunes, 4);
+}
+
+#[test]
+fn a_record_of_another_crossing_is_refused_with_the_keys_to_set() {
+    let records = load_records(
+        &LoadRequest {
+            files: vec![manifest()],
+            ..LoadRequest::default()
+        },
+        Log(Verbosity::Quiet),
+    )
+    .expect("manifest");
+    // A 0.50 m/s crossing (14.7 s) against the configured 0.33 m/s (20.7 s).
+    let rec = records
+        .into_iter()
+        .find(|r| r.labels.speed_m_per_s == Some(0.5))
+        .expect("a 0.5 m/s record");
+    let cfg = WorkspaceConfig::default();
+    let ident = run_identify(&cfg, None, None, None).expect("identify settings");
+    let mut run = measured_run(rec, "fast".into(), ident, None);
+    analyse(&cfg, &mut run).expect("spectra");
+    let e = format!(
+        "{:#}",
+        identify(&cfg, &mut run, true).expect_err("mismatch")
+    );
+    assert!(
+        e.contains("moving_mass.speed_m_per_s") && e.contains("14.7 s"),
+        "{e}"
+    );
+}
