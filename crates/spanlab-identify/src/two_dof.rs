@@ -205,6 +205,7 @@ pub fn structure_accelerance(sys: &TwoDof, f_hz: f64) -> f64 {
 
 /// The structure's complex accelerance under a force on it, ẍ_s/F·M (dimensionless: 1 far
 /// above the pair), at `f_hz`.
+#[inline]
 pub fn structure_accelerance_complex(sys: &TwoDof, f_hz: f64) -> nalgebra::Complex<f64> {
     use nalgebra::Complex;
     let w = 2.0 * PI * f_hz;
