@@ -113,3 +113,50 @@ fn a_record_of_another_crossing_is_refused_with_the_keys_to_set() {
         "{e}"
     );
 }
+
+#[test]
+fn a_record_that_starts_late_or_early_is_placed_on_the_models_clock() {
+    let records = load_records(
+        &LoadRequest {
+            files: vec![manifest()],
+            ..LoadRequest::default()
+        },
+        Log(Verbosity::Quiet),
+    )
+    .expect("manifest");
+    let rec = records
+        .into_iter()
+        .find(|r| r.id == "m27_v050_den-hartog")
+        .expect("the 0.50 m/s retune");
+    let fs = rec.fs_hz;
+    let mut cfg = WorkspaceConfig::default();
+    cfg.scenario.moving_mass.speed_m_per_s = 0.5;
+    // Started 0.5 s after the mass entered (64 samples dropped); started 0.3125 s before it
+    // (a lead-in of 40 samples, the record's own last ones: its noise and a faint ring).
+    for (name, shift_s) in [("late", 0.5f64), ("early", -0.3125)] {
+        let mut r = rec.clone();
+        for c in &mut r.channels {
+            let k = (shift_s.abs() * fs).round() as usize;
+            c.samples = if shift_s > 0.0 {
+                c.samples[k..].to_vec()
+            } else {
+                let lead = c.samples[c.samples.len() - k..].to_vec();
+                lead.into_iter().chain(c.samples.iter().copied()).collect()
+            };
+        }
+        let ident = run_identify(&cfg, None, None, None).expect("identify settings");
+        let mut run = measured_run(r, name.into(), ident, None);
+        analyse(&cfg, &mut run).expect("spectra");
+        identify(&cfg, &mut run, true).expect("model updating");
+        let d = run.tmd.as_ref().expect("decision");
+        let says = &d.evidence[0].says;
+        assert!(
+            says.contains(&format!("its start at {shift_s:+.3} s")),
+            "{name}: {says}"
+        );
+        let ft = d.f_tmd_hz.expect("f_t").value;
+        let xi = d.tmd_damping_ratio.expect("ξ_t").value;
+        assert!((ft / 7.90 - 1.0).abs() < 0.04, "{name}: f_t {ft}");
+        assert!((xi / 0.2693 - 1.0).abs() < 0.15, "{name}: ξ_t {xi}");
+    }
+}

@@ -9,8 +9,9 @@
 //! a trial (f_t, ξ_t), and the trial whose Welch spectra at the stations fit the record's
 //! best is the estimate. The alternative is the same crossing without the TMDs.
 //!
-//! The fit compares the records sample by sample, the record being on the model's clock
-//! (t = 0 when the mass enters): with the residuals Gaussian and white, of one unknown
+//! The fit compares the records sample by sample, on the model's clock (t = 0 when the
+//! mass enters; the record's start is searched, below): with the residuals Gaussian and
+//! white, of one unknown
 //! variance profiled out, −ln L = (N/2) ln(RSS/N) over the N samples of all channels. (A
 //! fit of Welch spectra was tried first on the paper's four Den Hartog crossings: its
 //! optimum moved by a factor of two in f_t with the Welch segment's length, a crossing's
@@ -20,7 +21,8 @@
 //! central differences), which the profiled variance makes honest about the model's own
 //! misfit on a measured record. The decision's log-likelihood ratio is the bare model's
 //! −ln L less the TMD's, less the Schwarz penalty of the TMD's two parameters (ln N).
-//! Not searched: a time shift between the record and the model's clock, the crossing's
+//! The record's start on the model's clock is searched too, by whole samples within
+//! `max_shift_s`, for every trial and for the bare model. Not searched: the crossing's
 //! speed and mass, and the beam's own frequency and damping (all as configured).
 
 use argmin::core::{CostFunction, Error};
@@ -43,6 +45,9 @@ pub struct UpdatingSettings {
     pub damping_range: (f64, f64),
     /// Grid points along ln f_t and along ln ξ_t.
     pub grid: (usize, usize),
+    /// The largest shift searched between the record's start and the mass's entry, s
+    /// (either way: a record that starts late, or one with a lead-in).
+    pub max_shift_s: f64,
 }
 
 impl Default for UpdatingSettings {
@@ -51,6 +56,7 @@ impl Default for UpdatingSettings {
             tuning_range: (0.5, 1.5),
             damping_range: (0.002, 0.5),
             grid: (41, 13),
+            max_shift_s: 2.0,
         }
     }
 }
@@ -82,6 +88,9 @@ pub struct TmdUpdate {
     pub tmd_damping_ratio: Estimate,
     /// Bare −ln L less the TMD's, less ln n (Schwarz, two parameters).
     pub log_likelihood_ratio: f64,
+    /// The record's start on the model's clock, s (positive: it started after the mass
+    /// entered).
+    pub shift_s: f64,
     /// Samples compared (all channels).
     pub samples: usize,
     /// Channels compared.
@@ -96,14 +105,22 @@ struct Problem<'a> {
     /// Each channel's samples (all of one length).
     measured: Vec<&'a [f64]>,
     decimation: usize,
+    /// The largest lag searched, samples.
+    max_lag: isize,
     f_structure_hz: f64,
     /// The grid's bounds in (ln f_t, ln ξ_t).
     bounds: [(f64, f64); 2],
 }
 
 impl Problem<'_> {
-    /// −ln L of the scenario with its first TMD at (f_t, ξ_t), or of the bare one (None).
-    fn nll(&self, tmd: Option<(f64, f64)>) -> Result<f64, UpdatingError> {
+    /// −ln L of the scenario with its first TMD at (f_t, ξ_t), or of the bare one (None),
+    /// at its best lag in `lags` (record sample k against model sample k + lag; the model is
+    /// zero outside its record), and that lag.
+    fn fit(
+        &self,
+        tmd: Option<(f64, f64)>,
+        (lag_lo, lag_hi): (isize, isize),
+    ) -> Result<(f64, isize), UpdatingError> {
         let mut s = self.scenario.clone();
         match tmd {
             Some((f_hz, xi)) => {
@@ -122,22 +139,44 @@ impl Problem<'_> {
                 ..SolverOptions::default()
             },
         )?;
-        let (mut rss, mut n) = (0.0, 0usize);
-        for (&i, a) in self.stations.iter().zip(&self.measured) {
-            let full = &r.stations[i].acceleration_m_per_s2;
-            let model = if self.decimation > 1 {
-                decimate(full, self.decimation)
-            } else {
-                full.clone()
-            };
-            for (k, &x) in a.iter().enumerate() {
-                let e = x - model.get(k).copied().unwrap_or(0.0);
-                rss += e * e;
+        let models: Vec<Vec<f64>> = self
+            .stations
+            .iter()
+            .map(|&i| {
+                let full = &r.stations[i].acceleration_m_per_s2;
+                if self.decimation > 1 {
+                    decimate(full, self.decimation)
+                } else {
+                    full.clone()
+                }
+            })
+            .collect();
+        let n: usize = self.measured.iter().map(|a| a.len()).sum();
+        let mut best = (f64::INFINITY, 0);
+        for lag in lag_lo..=lag_hi {
+            let mut rss = 0.0;
+            for (m, a) in models.iter().zip(&self.measured) {
+                for (k, &x) in a.iter().enumerate() {
+                    let j = k as isize + lag;
+                    let v = if j >= 0 {
+                        m.get(j as usize).copied().unwrap_or(0.0)
+                    } else {
+                        0.0
+                    };
+                    rss += (x - v) * (x - v);
+                }
             }
-            n += a.len();
+            if rss < best.0 {
+                best = (rss, lag);
+            }
         }
         let n = n as f64;
-        Ok(0.5 * n * (rss / n).max(f64::MIN_POSITIVE).ln())
+        Ok((0.5 * n * (best.0 / n).max(f64::MIN_POSITIVE).ln(), best.1))
+    }
+
+    /// −ln L at the best lag within `max_lag` samples.
+    fn nll(&self, tmd: Option<(f64, f64)>) -> Result<f64, UpdatingError> {
+        Ok(self.fit(tmd, (-self.max_lag, self.max_lag))?.0)
     }
 
     fn clamp(&self, u: &[f64]) -> (f64, f64) {
@@ -163,10 +202,10 @@ impl CostFunction for &Problem<'_> {
 }
 
 /// Updates the first TMD of `scenario` (its mass and position kept) on the record's
-/// structure `channels` (name, acceleration in m/s², sampled at `fs_hz` on the model's
-/// clock: t = 0 when the mass enters). Every channel must name a station of the scenario
-/// (one named as a configured TMD is left out),
-/// the record must last as long as the configured crossing (within 10 %), and `fs_hz` must
+/// structure `channels` (name, acceleration in m/s², sampled at `fs_hz`, starting within
+/// `settings.max_shift_s` of the mass's entry). Every channel must name a station of the
+/// scenario (one named as a configured TMD is left out), the record must last as long as
+/// the configured crossing (within 10 % and the shift searched), and `fs_hz` must
 /// divide the model's output rate 1/`time.dt_s`.
 pub fn update_tmd(
     scenario: &Scenario,
@@ -241,7 +280,7 @@ pub fn update_tmd(
     let samples = channels.iter().map(|(_, a)| a.len()).min().unwrap_or(0);
     let record_s = samples as f64 / fs_hz;
     let model_s = scenario.duration_s();
-    if (record_s / model_s - 1.0).abs() > 0.1 {
+    if (record_s - model_s).abs() > 0.1 * model_s + settings.max_shift_s {
         return Err(UpdatingError::Mismatch(format!(
             "the record lasts {record_s:.1} s, the configured crossing {model_s:.1} s \
              (L / moving_mass.speed_m_per_s + time.free_vibration_s): set \
@@ -257,6 +296,7 @@ pub fn update_tmd(
         stations,
         measured: channels.iter().map(|(_, a)| &a[..samples]).collect(),
         decimation,
+        max_lag: (settings.max_shift_s.max(0.0) * fs_hz).round() as isize,
         f_structure_hz: f_s,
         bounds: [
             (
@@ -289,7 +329,8 @@ pub fn update_tmd(
         .filter(|(_, c)| *c <= best.0)
         .unwrap_or((best.1.clone(), best.0));
     let (f_t, xi_t) = p.clamp(&u);
-    let [sf, sx] = laplace_sigmas(&p, &[f_t.ln(), xi_t.ln()], nll_tmd)?;
+    let (_, lag) = p.fit(Some((f_t, xi_t)), (-p.max_lag, p.max_lag))?;
+    let [sf, sx] = laplace_sigmas(&p, &[f_t.ln(), xi_t.ln()], lag, nll_tmd)?;
     let z90 = 1.6449;
     let interval = |v: f64, s: f64| Estimate {
         value: v,
@@ -316,17 +357,26 @@ pub fn update_tmd(
         f_tmd_hz: interval(f_t, sf),
         tmd_damping_ratio: interval(xi_t, sx),
         log_likelihood_ratio: nll_bare - nll_tmd - (compared as f64).ln(),
+        shift_s: lag as f64 / fs_hz,
         samples: compared,
         channels: p.stations.len(),
     })
 }
 
-/// Standard deviations of (ln f_t, ln ξ_t) from the inverse Hessian of −ln L at `u`, by
-/// central differences of 0.01 in each; a direction without curvature (or a Hessian that is
-/// not positive definite) gets the searched box's half-width.
-fn laplace_sigmas(p: &Problem<'_>, u: &[f64], c0: f64) -> Result<[f64; 2], UpdatingError> {
+/// Standard deviations of (ln f_t, ln ξ_t) from the inverse Hessian of −ln L at `u` (at
+/// the optimum's `lag`), by central differences of 0.01 in each; a direction without
+/// curvature (or a Hessian that is not positive definite) gets the searched box's half-width.
+fn laplace_sigmas(
+    p: &Problem<'_>,
+    u: &[f64],
+    lag: isize,
+    c0: f64,
+) -> Result<[f64; 2], UpdatingError> {
     let h = 0.01;
-    let nll = |d0: f64, d1: f64| p.nll(Some(p.clamp(&[u[0] + d0, u[1] + d1])));
+    let nll = |d0: f64, d1: f64| {
+        p.fit(Some(p.clamp(&[u[0] + d0, u[1] + d1])), (lag, lag))
+            .map(|(c, _)| c)
+    };
     let h00 = (nll(h, 0.0)? - 2.0 * c0 + nll(-h, 0.0)?) / (h * h);
     let h11 = (nll(0.0, h)? - 2.0 * c0 + nll(0.0, -h)?) / (h * h);
     let h01 = (nll(h, h)? - nll(h, -h)? - nll(-h, h)? + nll(-h, -h)?) / (4.0 * h * h);
@@ -359,12 +409,13 @@ impl TmdUpdate {
         let (f_opt, xi_opt) = den_hartog(self.mass_ratio);
         let says = format!(
             "the configured crossing simulated with the TMD at {:.2} Hz, ξ_t {:.1} % fits the \
-             record ({} samples, {} channels) better than without it by {:.1} in \
-             log-likelihood less the Schwarz penalty",
+             record ({} samples, {} channels, its start at {:+.3} s on the model's clock) \
+             better than without it by {:.1} in log-likelihood less the Schwarz penalty",
             self.f_tmd_hz.value,
             100.0 * self.tmd_damping_ratio.value,
             self.samples,
             self.channels,
+            self.shift_s,
             llr
         );
         let evidence = vec![Evidence {
