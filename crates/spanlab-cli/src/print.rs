@@ -175,7 +175,8 @@ pub fn analyze(report: &AnalyzeReport, as_json: bool) -> Result<()> {
     Ok(())
 }
 
-/// The blind decision: verdict, reason, estimates with their 90 % intervals, evidence.
+/// The TMD decision (blind, or the model updating's): verdict, reason, estimates with their
+/// 90 % intervals, evidence.
 fn print_decision(d: &spanlab_identify::TmdDecision) {
     println!(
         "  verdict: {} (p = {:.2}): {}",

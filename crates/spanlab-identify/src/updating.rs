@@ -457,6 +457,8 @@ impl TmdUpdate {
                 self.f_structure_hz
             ),
             log_likelihood_ratio: llr,
+            // The fitted system's free pair (none when a root is overdamped).
+            pair_hz: sys.poles().map(|p| (p.f_low_hz, p.f_high_hz)),
             f_structure_hz: Some(Estimate {
                 value: self.f_structure_hz,
                 lo: self.f_structure_hz,

@@ -57,11 +57,11 @@ pub fn markdown(title: &str, f0_hz: f64, r: &RecordResult, decided: bool) -> Str
     md
 }
 
-/// The TMD decision (blind, or the model updating's) as Markdown: verdict and probability, the estimates with their
-/// 90 % intervals, and each test's log-likelihood ratio.
+/// The TMD decision (blind, or the model updating's) as Markdown: verdict and probability,
+/// the estimates with their 90 % intervals, and each test's log-likelihood ratio.
 pub fn decision_markdown(d: &TmdDecision) -> String {
     let mut md = format!(
-        "### Blind decision: **{}** (probability {:.2})\n\n{}\n\n",
+        "### TMD decision: **{}** (probability {:.2})\n\n{}\n\n",
         d.verdict.text(),
         d.probability,
         d.reason
