@@ -277,6 +277,21 @@ fn analyze_finds_the_split_with_the_tmd_and_none_without() {
             .expect("trace")
     };
     assert!(t(0) > 0.9 && t(1) < 0.1, "{} {}", t(0), t(1));
+    // With the trace the record's decision is the configured TMD's model updating: the
+    // simulated TMD (10.54 Hz, 0.75 %) is found again, and none on the bare crossing.
+    for r in 0..2 {
+        let d = &v["records"][r]["tmd"];
+        assert_eq!(d["evidence"][0]["test"], "model-updating", "{d}");
+        assert_eq!(v["records"][r]["score"], d["probability"]);
+    }
+    let d = &v["records"][0]["tmd"];
+    let ft = d["f_tmd_hz"]["value"].as_f64().expect("f_t");
+    let xi = d["tmd_damping_ratio"]["value"].as_f64().expect("ξ_t");
+    assert!(
+        (ft / 10.543 - 1.0).abs() < 0.002 && (xi / 0.0075 - 1.0).abs() < 0.02,
+        "{d}"
+    );
+    assert_eq!(v["records"][1]["tmd"]["present"], false);
     // --channel keeps only the named columns.
     let v = json(&["analyze", w, "--channel", "Q3", "--json"]);
     assert_eq!(
