@@ -1,29 +1,29 @@
 //! Model updating of the configured TMD on a record of the model's own crossing
 //! (`analyze --trace`): which TMD frequency and damping make the simulated crossing's
-//! station spectra match the record's?
+//! station accelerations match the record's?
 //!
 //! The blind decision reads modes, and under a heavy moving mass a heavily damped TMD's
 //! pair is no mode at all (the paper's Den Hartog retune, ξ_t 0.27: SSI finds nothing near
-//! it). A lab span whose beam, crossing and TMD mass and position are known can instead be
-//! updated: the configured scenario is simulated with the first TMD's mass and position and
-//! a trial (f_t, ξ_t), and the trial whose Welch spectra at the stations fit the record's
-//! best is the estimate. The alternative is the same crossing without the TMDs.
+//! it on three of its four crossings). A lab span whose beam, crossing and TMD mass and
+//! position are known can instead be updated: the configured scenario is simulated with the
+//! first TMD's mass and position and a trial (f_t, ξ_t), and the trial whose station
+//! accelerations fit the record's best is the estimate. The alternative is the same
+//! crossing without the TMDs.
 //!
 //! The fit compares the records sample by sample, on the model's clock (t = 0 when the
 //! mass enters; the record's start is searched, below): with the residuals Gaussian and
-//! white, of one unknown
-//! variance profiled out, −ln L = (N/2) ln(RSS/N) over the N samples of all channels. (A
-//! fit of Welch spectra was tried first on the paper's four Den Hartog crossings: its
-//! optimum moved by a factor of two in f_t with the Welch segment's length, a crossing's
-//! 10–20 s giving too few and too scattered lines.) The search is a grid over ln(f_t / f_s)
-//! and ln ξ_t, then Nelder–Mead from its best point; the 90 % intervals are the Laplace
-//! approximation about the optimum (the inverse Hessian of −ln L in (ln f_t, ln ξ_t), by
-//! central differences), which the profiled variance makes honest about the model's own
-//! misfit on a measured record. The decision's log-likelihood ratio is the bare model's
-//! −ln L less the TMD's, less the Schwarz penalty of the TMD's two parameters (ln N).
-//! The record's start on the model's clock is searched too, by whole samples within
-//! `max_shift_s`, for every trial and for the bare model. Not searched: the crossing's
-//! speed and mass, and the beam's own frequency and damping (all as configured).
+//! white, of one unknown variance profiled out, −ln L = (N/2) ln(RSS/N) over the N samples
+//! of all channels. (A fit of Welch spectra was tried first on the paper's four Den Hartog
+//! crossings: its optimum moved by up to a factor of two in f_t with the Welch segment's
+//! length, a crossing's 10–20 s giving too few and too scattered lines.) The search is a
+//! grid over ln(f_t / f_s) and ln ξ_t, then Nelder–Mead from its best point; the 90 %
+//! intervals are the Laplace approximation about the optimum (the inverse Hessian of −ln L
+//! in (ln f_t, ln ξ_t), by central differences), the profiled variance carrying the model's
+//! own misfit on a measured record into them. The decision's log-likelihood ratio is the
+//! bare model's −ln L less the TMD's, less the Schwarz penalty of the TMD's two parameters
+//! (ln N). The record's start on the model's clock is searched too, by whole samples
+//! within `max_shift_s`, for every trial and for the bare model. Not searched: the
+//! crossing's speed and mass, and the beam's own frequency and damping (all as configured).
 
 use argmin::core::{CostFunction, Error};
 use spanlab_model::beam::Modes;
@@ -80,13 +80,14 @@ pub struct TmdUpdate {
     pub f_structure_hz: f64,
     /// The bare model's first-mode damping ratio.
     pub structure_damping_ratio: f64,
-    /// The configured TMD's modal mass ratio on the first mode, m_t φ₁(x_t)² (φ mass-normalised).
+    /// The configured TMD's modal mass ratio on the first mode, m_t φ₁(x_t)² (φ
+    /// mass-normalised).
     pub mass_ratio: f64,
     /// f_t, Hz, with its 90 % interval.
     pub f_tmd_hz: Estimate,
     /// ξ_t (referred to f_t), with its 90 % interval.
     pub tmd_damping_ratio: Estimate,
-    /// Bare −ln L less the TMD's, less ln n (Schwarz, two parameters).
+    /// Bare −ln L less the TMD's, less ln N (Schwarz, two parameters; N samples).
     pub log_likelihood_ratio: f64,
     /// The record's start on the model's clock, s (positive: it started after the mass
     /// entered).

@@ -87,8 +87,7 @@ pub fn identify(cfg: &WorkspaceConfig, run: &mut Run, use_trace: bool) -> Result
     .with_context(|| format!("identifying run `{}`", run.id()))?;
     let decision = match (blind, &modes) {
         // A measured record of the configured crossing: the configured TMD updated on it.
-        _ if use_trace && run.simulation.is_none() => crate::detection::update(cfg, run)
-            .with_context(|| format!("analysing run `{}`", run.id()))?,
+        _ if use_trace && run.simulation.is_none() => crate::detection::update(cfg, run)?,
         (Some(d), _) => d,
         (None, Ok(m)) => crate::detection::decide(cfg, run, m, Some(&result)),
         (None, Err(d)) => d.clone(),
