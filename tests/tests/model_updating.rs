@@ -1,7 +1,7 @@
-//! Model updating (`analyze --trace` on a measured record): the configured TMD's frequency
-//! and damping fitted on the configured crossing, checked on the paper's reference records
-//! against their manifest's labels (the parameters they were simulated with, before the
-//! G-Link-200 noise and quantisation) and against the closed-form modal mass ratio.
+//! Model updating (`analyze --trace` on a measured record): the configured TMD's frequency,
+//! damping and mass fitted on the configured crossing, checked on the paper's reference
+//! records against their manifest's labels (the parameters they were simulated with, before
+//! the G-Link-200 noise and quantisation) and against the closed-form modal mass ratio.
 
 use std::f64::consts::PI;
 use std::path::PathBuf;
@@ -70,7 +70,7 @@ fn the_papers_den_hartog_retune_and_as_built_tmd_are_found_by_model_updating() {
             (xi_hat / xi - 1.0).abs() < 0.15,
             "{id}: ξ_t {xi_hat} vs {xi}"
         );
-        assert!((mu_hat / mu - 1.0).abs() < 0.01, "{id}: μ {mu_hat} vs {mu}");
+        assert!((mu_hat / mu - 1.0).abs() < 0.08, "{id}: μ {mu_hat} vs {mu}");
         if xi > 0.1 {
             // The paper's retune (f_t 7.90 Hz, ξ_t 0.27) takes μ = m_t/(ρAL) = 0.24, the
             // beam's whole mass; against the modal μ_m ≈ 0.47 at the TMD's station Den

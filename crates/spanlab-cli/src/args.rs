@@ -427,7 +427,7 @@ pub struct AnalyzeArgs {
     pub out: Option<PathBuf>,
     /// Records of the configured crossing (starting when the mass enters, as `spanlab
     /// simulate` writes them): test them against the model's frozen-time frequency trace and
-    /// decide by model updating of the configured TMD's frequency and damping (set the
+    /// decide by model updating of the configured TMD's frequency, damping and mass (set the
     /// crossing's mass and speed to the record's, e.g. --set moving_mass.speed_m_per_s=0.5).
     #[arg(long)]
     pub trace: bool,

@@ -1,12 +1,12 @@
 //! Model updating of the configured TMD on a record of the model's own crossing
-//! (`analyze --trace`): which TMD frequency and damping make the simulated crossing's
-//! station accelerations match the record's?
+//! (`analyze --trace`): which TMD frequency, damping and mass make the simulated
+//! crossing's station accelerations match the record's?
 //!
 //! The blind decision reads modes, and under a heavy moving mass a heavily damped TMD's
 //! pair is no mode at all (the paper's Den Hartog retune, ξ_t 0.27: SSI finds nothing near
-//! it on three of its four crossings). A lab span whose beam, crossing and TMD mass and
-//! position are known can instead be updated: the configured scenario is simulated with the
-//! first TMD's mass and position and a trial (f_t, ξ_t), and the trial whose station
+//! it on three of its four crossings). A lab span whose beam, crossing and TMD position
+//! are known can instead be updated: the configured scenario is simulated with the
+//! first TMD at its position and a trial (f_t, ξ_t, m_t), and the trial whose station
 //! accelerations fit the record's best is the estimate. The alternative is the same
 //! crossing without the TMDs.
 //!
@@ -16,12 +16,12 @@
 //! of all channels. (A fit of Welch spectra was tried first on the paper's four Den Hartog
 //! crossings: its optimum moved by up to a factor of two in f_t with the Welch segment's
 //! length, a crossing's 10–20 s giving too few and too scattered lines.) The search is a
-//! grid over ln(f_t / f_s) and ln ξ_t, then Nelder–Mead from its best point; the 90 %
-//! intervals are the Laplace approximation about the optimum (the inverse Hessian of −ln L
-//! in (ln f_t, ln ξ_t), by central differences), the profiled variance carrying the model's
-//! own misfit on a measured record into them. The decision's log-likelihood ratio is the
-//! bare model's −ln L less the TMD's, less the Schwarz penalty of the TMD's two parameters
-//! (ln N). The record's start on the model's clock is searched too, by whole samples
+//! grid over ln(f_t / f_s) and ln ξ_t at the configured mass, then Nelder–Mead from its
+//! best point in (ln f_t, ln ξ_t, ln m_t); the 90 % intervals are the Laplace approximation
+//! about the optimum (the inverse Hessian of −ln L in those three, by central differences),
+//! the profiled variance carrying the model's own misfit on a measured record into them.
+//! The decision's log-likelihood ratio is the bare model's −ln L less the TMD's, less the
+//! Schwarz penalty of the TMD's three parameters (1.5 ln N). The record's start on the model's clock is searched too, by whole samples
 //! within `max_shift_s`, for every trial and for the bare model. Not searched: the
 //! crossing's speed and mass, and the beam's own frequency and damping (all as configured).
 
@@ -43,7 +43,10 @@ pub struct UpdatingSettings {
     pub tuning_range: (f64, f64),
     /// ξ_t searched.
     pub damping_range: (f64, f64),
-    /// Grid points along ln f_t and along ln ξ_t.
+    /// The TMD's mass searched, as multiples of the configured one.
+    pub mass_range: (f64, f64),
+    /// Grid points along ln f_t and along ln ξ_t (at the configured mass; Nelder–Mead then
+    /// frees the mass too).
     pub grid: (usize, usize),
     /// The largest shift searched between the record's start and the mass's entry, s
     /// (either way: a record that starts late, or one with a lead-in).
@@ -55,6 +58,7 @@ impl Default for UpdatingSettings {
         Self {
             tuning_range: (0.5, 1.5),
             damping_range: (0.002, 0.5),
+            mass_range: (0.25, 4.0),
             grid: (41, 13),
             max_shift_s: 2.0,
         }
@@ -80,14 +84,18 @@ pub struct TmdUpdate {
     pub f_structure_hz: f64,
     /// The bare model's first-mode damping ratio.
     pub structure_damping_ratio: f64,
-    /// The configured TMD's modal mass ratio on the first mode, m_t φ₁(x_t)² (φ
-    /// mass-normalised).
-    pub mass_ratio: f64,
+    /// The TMD's mass, kg, with its 90 % interval.
+    pub tmd_mass_kg: Estimate,
+    /// Its modal mass ratio on the first mode, m_t φ₁(x_t)² (φ mass-normalised), with its
+    /// 90 % interval.
+    pub mass_ratio: Estimate,
+    /// The configured TMD's mass, kg.
+    pub configured_mass_kg: f64,
     /// f_t, Hz, with its 90 % interval.
     pub f_tmd_hz: Estimate,
     /// ξ_t (referred to f_t), with its 90 % interval.
     pub tmd_damping_ratio: Estimate,
-    /// Bare −ln L less the TMD's, less ln N (Schwarz, two parameters; N samples).
+    /// Bare −ln L less the TMD's, less 1.5 ln N (Schwarz, three parameters; N samples).
     pub log_likelihood_ratio: f64,
     /// The record's start on the model's clock, s (positive: it started after the mass
     /// entered).
@@ -109,26 +117,27 @@ struct Problem<'a> {
     /// The largest lag searched, samples.
     max_lag: isize,
     f_structure_hz: f64,
-    /// The grid's bounds in (ln f_t, ln ξ_t).
-    bounds: [(f64, f64); 2],
+    /// The search's bounds in (ln f_t, ln ξ_t, ln m_t).
+    bounds: [(f64, f64); 3],
 }
 
 impl Problem<'_> {
-    /// −ln L of the scenario with its first TMD at (f_t, ξ_t), or of the bare one (None),
+    /// −ln L of the scenario with its first TMD at (f_t, ξ_t, m_t), or of the bare one (None),
     /// at its best lag in `lags` (record sample k against model sample k + lag; the model is
     /// zero outside its record), and that lag.
     fn fit(
         &self,
-        tmd: Option<(f64, f64)>,
+        tmd: Option<[f64; 3]>,
         (lag_lo, lag_hi): (isize, isize),
     ) -> Result<(f64, isize), UpdatingError> {
         let mut s = self.scenario.clone();
         match tmd {
-            Some((f_hz, xi)) => {
+            Some([f_hz, xi, m_kg]) => {
                 let t = &mut s.tmds[0];
                 t.frequency_hz = Some(f_hz);
                 t.stiffness_n_per_m = None;
                 t.damping_ratio = xi;
+                t.mass_kg = m_kg;
                 s.tmds.truncate(1);
             }
             None => s.tmds.clear(),
@@ -176,13 +185,13 @@ impl Problem<'_> {
     }
 
     /// −ln L at the best lag within `max_lag` samples.
-    fn nll(&self, tmd: Option<(f64, f64)>) -> Result<f64, UpdatingError> {
+    fn nll(&self, tmd: Option<[f64; 3]>) -> Result<f64, UpdatingError> {
         Ok(self.fit(tmd, (-self.max_lag, self.max_lag))?.0)
     }
 
-    fn clamp(&self, u: &[f64]) -> (f64, f64) {
-        let [(a0, a1), (b0, b1)] = self.bounds;
-        (u[0].clamp(a0, a1).exp(), u[1].clamp(b0, b1).exp())
+    /// (f_t, ξ_t, m_t) of a point in (ln f_t, ln ξ_t, ln m_t), held in the bounds.
+    fn clamp(&self, u: &[f64]) -> [f64; 3] {
+        std::array::from_fn(|k| u[k].clamp(self.bounds[k].0, self.bounds[k].1).exp())
     }
 }
 
@@ -191,18 +200,20 @@ impl CostFunction for &Problem<'_> {
     type Output = f64;
 
     fn cost(&self, u: &Self::Param) -> Result<f64, Error> {
-        let [(a0, a1), (b0, b1)] = self.bounds;
         // Outside the searched box: the box's edge, made worse by the distance.
-        let out = (a0 - u[0]).max(0.0)
-            + (u[0] - a1).max(0.0)
-            + (b0 - u[1]).max(0.0)
-            + (u[1] - b1).max(0.0);
+        let out: f64 = self
+            .bounds
+            .iter()
+            .zip(u)
+            .map(|(&(lo, hi), &v)| (lo - v).max(0.0) + (v - hi).max(0.0))
+            .sum();
         let nll = self.nll(Some(self.clamp(u)))?;
         Ok(nll + 1e3 * out)
     }
 }
 
-/// Updates the first TMD of `scenario` (its mass and position kept) on the record's
+/// Updates the first TMD of `scenario` (its frequency, damping and mass; its position
+/// kept) on the record's
 /// structure `channels` (name, acceleration in m/s², sampled at `fs_hz`, starting within
 /// `settings.max_shift_s` of the mass's entry). Every channel must name a station of the
 /// scenario (one named as a configured TMD is left out), the record must last as long as
@@ -216,8 +227,8 @@ pub fn update_tmd(
 ) -> Result<TmdUpdate, UpdatingError> {
     if scenario.tmds.is_empty() {
         return Err(UpdatingError::Mismatch(
-            "the configuration has no [[tmds]] entry: model updating fits the frequency and \
-             damping of the first TMD at its configured mass and position; add one"
+            "the configuration has no [[tmds]] entry: model updating fits the frequency, \
+             damping and mass of the first TMD at its configured position; add one"
                 .into(),
         ));
     }
@@ -292,6 +303,7 @@ pub fn update_tmd(
     let bare = frozen_modes(scenario, None, false)?;
     let f_s = bare.frequencies_hz[0];
     let xi_s = bare.damping_ratios.first().copied().unwrap_or(0.0);
+    let m0 = scenario.tmds[0].mass_kg;
     let p = Problem {
         scenario,
         stations,
@@ -305,19 +317,24 @@ pub fn update_tmd(
                 (settings.tuning_range.1 * f_s).ln(),
             ),
             (settings.damping_range.0.ln(), settings.damping_range.1.ln()),
+            (
+                (settings.mass_range.0 * m0).ln(),
+                (settings.mass_range.1 * m0).ln(),
+            ),
         ],
     };
     let compared = samples * p.stations.len();
     let nll_bare = p.nll(None)?;
     // The grid, then Nelder–Mead from its best point.
     let (nf, nx) = (settings.grid.0.max(2), settings.grid.1.max(2));
-    let [(a0, a1), (b0, b1)] = p.bounds;
-    let mut best = (f64::INFINITY, vec![a0, b0]);
+    let [(a0, a1), (b0, b1), _] = p.bounds;
+    let mut best = (f64::INFINITY, vec![a0, b0, m0.ln()]);
     for i in 0..nf {
         for j in 0..nx {
             let u = vec![
                 a0 + (a1 - a0) * i as f64 / (nf - 1) as f64,
                 b0 + (b1 - b0) * j as f64 / (nx - 1) as f64,
+                m0.ln(),
             ];
             let c = p.nll(Some(p.clamp(&u)))?;
             if c < best.0 {
@@ -326,12 +343,12 @@ pub fn update_tmd(
         }
     }
     let step = 0.5 * ((a1 - a0) / (nf - 1) as f64).min((b1 - b0) / (nx - 1) as f64);
-    let (u, nll_tmd) = minimise(&p, &best.1, step, 80)
+    let (u, nll_tmd) = minimise(&p, &best.1, step, 150)
         .filter(|(_, c)| *c <= best.0)
         .unwrap_or((best.1.clone(), best.0));
-    let (f_t, xi_t) = p.clamp(&u);
-    let (_, lag) = p.fit(Some((f_t, xi_t)), (-p.max_lag, p.max_lag))?;
-    let [sf, sx] = laplace_sigmas(&p, &[f_t.ln(), xi_t.ln()], lag, nll_tmd)?;
+    let x = p.clamp(&u);
+    let (_, lag) = p.fit(Some(x), (-p.max_lag, p.max_lag))?;
+    let sigma = laplace_sigmas(&p, &x.map(f64::ln), lag, nll_tmd)?;
     let z90 = 1.6449;
     let interval = |v: f64, s: f64| Estimate {
         value: v,
@@ -351,46 +368,64 @@ pub fn update_tmd(
         Modes::new(&scenario.beam)
     };
     let phi = modes.phi_of(key, &place)?[0];
+    let mass = interval(x[2], sigma[2]);
     Ok(TmdUpdate {
         f_structure_hz: p.f_structure_hz,
         structure_damping_ratio: xi_s,
-        mass_ratio: tmd.mass_kg * phi * phi,
-        f_tmd_hz: interval(f_t, sf),
-        tmd_damping_ratio: interval(xi_t, sx),
-        log_likelihood_ratio: nll_bare - nll_tmd - (compared as f64).ln(),
+        tmd_mass_kg: mass,
+        mass_ratio: Estimate {
+            value: mass.value * phi * phi,
+            lo: mass.lo * phi * phi,
+            hi: mass.hi * phi * phi,
+        },
+        configured_mass_kg: tmd.mass_kg,
+        f_tmd_hz: interval(x[0], sigma[0]),
+        tmd_damping_ratio: interval(x[1], sigma[1]),
+        log_likelihood_ratio: nll_bare - nll_tmd - 1.5 * (compared as f64).ln(),
         shift_s: lag as f64 / fs_hz,
         samples: compared,
         channels: p.stations.len(),
     })
 }
 
-/// Standard deviations of (ln f_t, ln ξ_t) from the inverse Hessian of −ln L at `u` (at
-/// the optimum's `lag`), by central differences of 0.01 in each; a direction without
-/// curvature (or a Hessian that is not positive definite) gets the searched box's half-width.
+/// Standard deviations of (ln f_t, ln ξ_t, ln m_t) from the inverse Hessian of −ln L at
+/// `u` (at the optimum's `lag`), by central differences of 0.01 in each; when the Hessian
+/// is not positive definite, or along a direction it leaves wider, the searched box's
+/// half-width.
 fn laplace_sigmas(
     p: &Problem<'_>,
-    u: &[f64],
+    u: &[f64; 3],
     lag: isize,
     c0: f64,
-) -> Result<[f64; 2], UpdatingError> {
+) -> Result<[f64; 3], UpdatingError> {
     let h = 0.01;
-    let nll = |d0: f64, d1: f64| {
-        p.fit(Some(p.clamp(&[u[0] + d0, u[1] + d1])), (lag, lag))
-            .map(|(c, _)| c)
+    let nll = |d: [f64; 3]| {
+        let v: [f64; 3] = std::array::from_fn(|k| u[k] + d[k]);
+        p.fit(Some(p.clamp(&v)), (lag, lag)).map(|(c, _)| c)
     };
-    let h00 = (nll(h, 0.0)? - 2.0 * c0 + nll(-h, 0.0)?) / (h * h);
-    let h11 = (nll(0.0, h)? - 2.0 * c0 + nll(0.0, -h)?) / (h * h);
-    let h01 = (nll(h, h)? - nll(h, -h)? - nll(-h, h)? + nll(-h, -h)?) / (4.0 * h * h);
-    let det = h00 * h11 - h01 * h01;
-    let [(a0, a1), (b0, b1)] = p.bounds;
-    let wide = [(a1 - a0) / 2.0, (b1 - b0) / 2.0];
-    if !(h00 > 0.0 && h11 > 0.0 && det > 0.0) {
-        return Ok(wide);
+    let step = |i: usize, a: f64, j: usize, b: f64| {
+        let mut d = [0.0; 3];
+        d[i] += a;
+        d[j] += b;
+        d
+    };
+    let mut hess = nalgebra::Matrix3::<f64>::zeros();
+    for i in 0..3 {
+        hess[(i, i)] = (nll(step(i, h, i, 0.0))? - 2.0 * c0 + nll(step(i, -h, i, 0.0))?) / (h * h);
+        for j in 0..i {
+            let v = (nll(step(i, h, j, h))? - nll(step(i, h, j, -h))? - nll(step(i, -h, j, h))?
+                + nll(step(i, -h, j, -h))?)
+                / (4.0 * h * h);
+            hess[(i, j)] = v;
+            hess[(j, i)] = v;
+        }
     }
-    Ok([
-        (h11 / det).sqrt().min(wide[0]),
-        (h00 / det).sqrt().min(wide[1]),
-    ])
+    let wide: [f64; 3] = std::array::from_fn(|k| (p.bounds[k].1 - p.bounds[k].0) / 2.0);
+    let Some(chol) = hess.cholesky() else {
+        return Ok(wide);
+    };
+    let cov = chol.inverse();
+    Ok(std::array::from_fn(|k| cov[(k, k)].sqrt().min(wide[k])))
 }
 
 impl TmdUpdate {
@@ -405,15 +440,18 @@ impl TmdUpdate {
             structure_damping_ratio: self.structure_damping_ratio,
             f_tmd_hz: self.f_tmd_hz.value,
             tmd_damping_ratio: self.tmd_damping_ratio.value,
-            mass_ratio: self.mass_ratio,
+            mass_ratio: self.mass_ratio.value,
         };
-        let (f_opt, xi_opt) = den_hartog(self.mass_ratio);
+        let (f_opt, xi_opt) = den_hartog(self.mass_ratio.value);
         let says = format!(
-            "the configured crossing simulated with the TMD at {:.2} Hz, ξ_t {:.1} % fits the \
-             record ({} samples, {} channels, its start at {:+.3} s on the model's clock) \
-             better than without it by {:.1} in log-likelihood less the Schwarz penalty",
+            "the configured crossing simulated with the TMD at {:.2} Hz, ξ_t {:.1} %, {:.2} kg \
+             (configured {:.2} kg) fits the record ({} samples, {} channels, its start at \
+             {:+.3} s on the model's clock) better than without it by {:.1} in \
+             log-likelihood less the Schwarz penalty",
             self.f_tmd_hz.value,
             100.0 * self.tmd_damping_ratio.value,
+            self.tmd_mass_kg.value,
+            self.configured_mass_kg,
             self.samples,
             self.channels,
             self.shift_s,
@@ -435,22 +473,32 @@ impl TmdUpdate {
                 ..TmdDecision::undecided(String::new(), evidence)
             };
         }
-        let q = sys.tuning_ratio();
-        let d = sys.damping_over_optimal();
-        let scale = |e: Estimate, v: f64| Estimate {
-            value: v,
-            lo: e.lo / e.value * v,
-            hi: e.hi / e.value * v,
+        // f_t / f_opt = f_t (1 + μ) / f_s rises with f_t and μ; ξ_t / ξ_opt rises with ξ_t
+        // and falls with μ: their intervals from the estimates' (taken as independent).
+        let (f, xi, mu) = (self.f_tmd_hz, self.tmd_damping_ratio, self.mass_ratio);
+        let q = |f_t: f64, mu: f64| f_t * (1.0 + mu) / self.f_structure_hz;
+        let d = |xi_t: f64, mu: f64| xi_t / den_hartog(mu).1;
+        let tuning = Estimate {
+            value: sys.tuning_ratio(),
+            lo: q(f.lo, mu.lo),
+            hi: q(f.hi, mu.hi),
+        };
+        let damping = Estimate {
+            value: sys.damping_over_optimal(),
+            lo: d(xi.lo, mu.hi),
+            hi: d(xi.hi, mu.lo),
         };
         TmdDecision {
             present: true,
             probability,
             verdict: verdict_of(&sys, c),
             reason: format!(
-                "model updating: the configured TMD (modal mass ratio {:.3} at its station) fits \
-                 at f_t {:.2} Hz (f_opt {:.2} Hz) and ξ_t {:.1} % (ξ_opt {:.1} %) on the \
-                 configured beam's f_s {:.2} Hz (f_s and μ as configured, not fitted)",
-                self.mass_ratio,
+                "model updating: the TMD at its configured station fits at {:.2} kg (configured \
+                 {:.2} kg; modal mass ratio {:.3}), f_t {:.2} Hz (f_opt {:.2} Hz) and ξ_t {:.1} % \
+                 (ξ_opt {:.1} %) on the configured beam's f_s {:.2} Hz (not fitted)",
+                self.tmd_mass_kg.value,
+                self.configured_mass_kg,
+                self.mass_ratio.value,
                 self.f_tmd_hz.value,
                 f_opt * self.f_structure_hz,
                 100.0 * self.tmd_damping_ratio.value,
@@ -466,14 +514,10 @@ impl TmdUpdate {
                 hi: self.f_structure_hz,
             }),
             f_tmd_hz: Some(self.f_tmd_hz),
-            modal_mass_ratio: Some(Estimate {
-                value: self.mass_ratio,
-                lo: self.mass_ratio,
-                hi: self.mass_ratio,
-            }),
+            modal_mass_ratio: Some(self.mass_ratio),
             tmd_damping_ratio: Some(self.tmd_damping_ratio),
-            tuning_ratio: Some(scale(self.f_tmd_hz, q)),
-            damping_over_optimal: Some(scale(self.tmd_damping_ratio, d)),
+            tuning_ratio: Some(tuning),
+            damping_over_optimal: Some(damping),
             structure_damping_ratio: Some(self.structure_damping_ratio),
             ..TmdDecision::undecided(String::new(), evidence)
         }
@@ -531,7 +575,8 @@ mod tests {
         t.stiffness_n_per_m = None;
         t.damping_ratio = xi_opt;
         let u = update(&s, &measured(&s));
-        assert!((u.mass_ratio / mu - 1.0).abs() < 1e-6, "μ {}", u.mass_ratio);
+        let mu_hat = u.mass_ratio.value;
+        assert!((mu_hat / mu - 1.0).abs() < 0.25, "μ {mu_hat} vs {mu}");
         let ft = u.f_tmd_hz.value;
         assert!((ft / (f_ratio * f_s) - 1.0).abs() < 0.03, "f_t {ft}");
         let xi = u.tmd_damping_ratio.value;

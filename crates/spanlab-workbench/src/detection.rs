@@ -61,8 +61,8 @@ pub fn decide(
 }
 
 /// The decision on a measured `run` of the configured crossing by model updating: the
-/// configured scenario's first TMD (its mass and position kept) fitted in frequency and
-/// damping to the record's station channels, sample by sample.
+/// configured scenario's first TMD (at its position) fitted in frequency, damping and mass
+/// to the record's station channels, sample by sample.
 pub fn update(cfg: &WorkspaceConfig, run: &Run) -> Result<TmdDecision> {
     let channels: Vec<(&str, &[f64])> = run
         .record
