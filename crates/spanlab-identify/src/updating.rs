@@ -343,11 +343,12 @@ pub fn update_tmd(
         }
     }
     let step = 0.5 * ((a1 - a0) / (nf - 1) as f64).min((b1 - b0) / (nx - 1) as f64);
-    let (u, nll_tmd) = minimise(&p, &best.1, step, 150)
+    let (u, _) = minimise(&p, &best.1, step, 150)
         .filter(|(_, c)| *c <= best.0)
         .unwrap_or((best.1.clone(), best.0));
+    // The optimum held in the box, and its −ln L without the box's penalty.
     let x = p.clamp(&u);
-    let (_, lag) = p.fit(Some(x), (-p.max_lag, p.max_lag))?;
+    let (nll_tmd, lag) = p.fit(Some(x), (-p.max_lag, p.max_lag))?;
     let sigma = laplace_sigmas(&p, &x.map(f64::ln), lag, nll_tmd)?;
     let z90 = 1.6449;
     let interval = |v: f64, s: f64| Estimate {
