@@ -3,39 +3,53 @@
 //! records against their manifest's labels (the parameters they were simulated with, before
 //! the G-Link-200 noise and quantisation) and against the closed-form modal mass ratio.
 
-use std::f64::consts::PI;
 use std::path::PathBuf;
 
+use spanlab_data::Record;
 use spanlab_identify::{Verdict, den_hartog};
+use spanlab_model::Scenario;
+use spanlab_model::validation::modal_mass_ratio;
 use spanlab_workbench::analysis::{analyse, identify};
 use spanlab_workbench::analyze::{measured_run, run_identify};
 use spanlab_workbench::load::{LoadRequest, load_records};
-use spanlab_workbench::{Log, Verbosity, WorkspaceConfig};
+use spanlab_workbench::{Log, Run, Verbosity, WorkspaceConfig};
 
-fn manifest() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../datasets/paper-reference/manifest.toml")
-}
-
-/// The TMD's modal mass ratio on the paper beam's first mode, from the beam's data
-/// (DESIGN.md §3): m_t φ₁(x_t)² with φ₁ = √(2/(ρAL)) sin(πx/L).
-fn paper_modal_mass_ratio() -> f64 {
-    let (l, x, m_t) = (5.83, 2.70, 27.8);
-    let beam_kg = 7650.0 * 26e-4 * l;
-    m_t * 2.0 / beam_kg * (PI * x / l).sin().powi(2)
-}
-
-#[test]
-fn the_papers_den_hartog_retune_and_as_built_tmd_are_found_by_model_updating() {
-    let records = load_records(
+/// The paper's reference records (`datasets/paper-reference`), with their labels.
+fn paper_records() -> Vec<Record> {
+    let manifest =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../datasets/paper-reference/manifest.toml");
+    load_records(
         &LoadRequest {
-            files: vec![manifest()],
+            files: vec![manifest],
             ..LoadRequest::default()
         },
         Log(Verbosity::Quiet),
     )
-    .expect("manifest");
+    .expect("manifest")
+}
+
+/// `rec` analysed as a measured record and identified with the trace (model updating on
+/// `cfg`'s crossing): the run, and the identification's outcome.
+fn updated(
+    cfg: &WorkspaceConfig,
+    rec: Record,
+    title: &str,
+) -> (Run, spanlab_workbench::Result<()>) {
+    let ident = run_identify(cfg, None, None, None).expect("identify settings");
+    let mut run = measured_run(rec, title.into(), ident, None);
+    analyse(cfg, &mut run).expect("spectra");
+    let outcome = identify(cfg, &mut run, true);
+    (run, outcome)
+}
+
+#[test]
+fn the_papers_den_hartog_retune_and_as_built_tmd_are_found_by_model_updating() {
+    let records = paper_records();
     assert_eq!(records.len(), 10);
-    let mu = paper_modal_mass_ratio();
+    // The closed form m_t φ₁(x_t)², φ₁ = √(2/(ρAL)) sin(πx/L) (DESIGN.md §3), for the
+    // paper's TMD (27.8 kg at 2.70 m).
+    let default = Scenario::default();
+    let mu = modal_mass_ratio(&default, &default.tmds[0]);
     let mut retunes = 0;
     for rec in records {
         let labels = rec.labels.clone();
@@ -43,10 +57,8 @@ fn the_papers_den_hartog_retune_and_as_built_tmd_are_found_by_model_updating() {
         let mut cfg = WorkspaceConfig::default();
         cfg.scenario.moving_mass.mass_kg = labels.mass_kg.expect("mass label");
         cfg.scenario.moving_mass.speed_m_per_s = labels.speed_m_per_s.expect("speed label");
-        let ident = run_identify(&cfg, None, None, None).expect("identify settings");
-        let mut run = measured_run(rec, id.clone(), ident, None);
-        analyse(&cfg, &mut run).expect("spectra");
-        identify(&cfg, &mut run, true).expect("model updating");
+        let (run, outcome) = updated(&cfg, rec, &id);
+        outcome.expect("model updating");
         let d = run.tmd.as_ref().expect("decision");
         assert_eq!(d.evidence[0].test, "model-updating", "{id}: {d:#?}");
         if labels.tmd_present != Some(true) {
@@ -87,27 +99,14 @@ fn the_papers_den_hartog_retune_and_as_built_tmd_are_found_by_model_updating() {
 
 #[test]
 fn a_record_of_another_crossing_is_refused_with_the_keys_to_set() {
-    let records = load_records(
-        &LoadRequest {
-            files: vec![manifest()],
-            ..LoadRequest::default()
-        },
-        Log(Verbosity::Quiet),
-    )
-    .expect("manifest");
+    let records = paper_records();
     // A 0.50 m/s crossing (14.7 s) against the configured 0.33 m/s (20.7 s).
     let rec = records
         .into_iter()
         .find(|r| r.labels.speed_m_per_s == Some(0.5))
         .expect("a 0.5 m/s record");
-    let cfg = WorkspaceConfig::default();
-    let ident = run_identify(&cfg, None, None, None).expect("identify settings");
-    let mut run = measured_run(rec, "fast".into(), ident, None);
-    analyse(&cfg, &mut run).expect("spectra");
-    let e = format!(
-        "{:#}",
-        identify(&cfg, &mut run, true).expect_err("mismatch")
-    );
+    let (_, outcome) = updated(&WorkspaceConfig::default(), rec, "fast");
+    let e = format!("{:#}", outcome.expect_err("mismatch"));
     assert!(
         e.contains("moving_mass.speed_m_per_s") && e.contains("14.7 s"),
         "{e}"
@@ -116,14 +115,7 @@ fn a_record_of_another_crossing_is_refused_with_the_keys_to_set() {
 
 #[test]
 fn a_record_that_starts_late_or_early_is_placed_on_the_models_clock() {
-    let records = load_records(
-        &LoadRequest {
-            files: vec![manifest()],
-            ..LoadRequest::default()
-        },
-        Log(Verbosity::Quiet),
-    )
-    .expect("manifest");
+    let records = paper_records();
     let rec = records
         .into_iter()
         .find(|r| r.id == "m27_v050_den-hartog")
@@ -144,10 +136,8 @@ fn a_record_that_starts_late_or_early_is_placed_on_the_models_clock() {
                 lead.into_iter().chain(c.samples.iter().copied()).collect()
             };
         }
-        let ident = run_identify(&cfg, None, None, None).expect("identify settings");
-        let mut run = measured_run(r, name.into(), ident, None);
-        analyse(&cfg, &mut run).expect("spectra");
-        identify(&cfg, &mut run, true).expect("model updating");
+        let (run, outcome) = updated(&cfg, r, name);
+        outcome.expect("model updating");
         let d = run.tmd.as_ref().expect("decision");
         let says = &d.evidence[0].says;
         assert!(

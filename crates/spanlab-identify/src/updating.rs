@@ -26,9 +26,8 @@
 //! crossing's speed and mass, and the beam's own frequency and damping (all as configured).
 
 use argmin::core::{CostFunction, Error};
-use spanlab_model::beam::Modes;
 use spanlab_model::{
-    ModelError, Place, ResponseFields, Scenario, SolverOptions, frozen_modes, simulate,
+    ModelError, ResponseFields, Scenario, SolverOptions, System, frozen_modes, simulate,
 };
 use spanlab_signal::sensor::decimate;
 
@@ -244,22 +243,13 @@ pub fn update_tmd(
         .into_iter()
         .map(|(n, _, _)| n)
         .collect();
+    // The model's own reading of the configuration: the TMDs' channel names and mode
+    // shapes at their places.
+    let system = System::new(scenario)?;
     // A channel named as a configured TMD is that TMD's mass, not the structure: left out.
-    let tmd_names: Vec<String> = scenario
-        .tmds
-        .iter()
-        .enumerate()
-        .map(|(j, t)| {
-            if t.name.is_empty() {
-                format!("tmd{}", j + 1)
-            } else {
-                t.name.clone()
-            }
-        })
-        .collect();
     let channels: Vec<(&str, &[f64])> = channels
         .iter()
-        .filter(|(c, _)| !tmd_names.iter().any(|n| n == c))
+        .filter(|(c, _)| !system.tmds.iter().any(|t| t.name == *c))
         .copied()
         .collect();
     if channels.is_empty() {
@@ -356,19 +346,7 @@ pub fn update_tmd(
         lo: v * (-z90 * s).exp(),
         hi: v * (z90 * s).exp(),
     };
-    let tmd = &scenario.tmds[0];
-    let key = "tmds.0";
-    let place = scenario.resolve_place(
-        key,
-        &Place::from_keys(key, tmd.position_m, tmd.point.as_deref())?,
-        true,
-    )?;
-    let modes = if scenario.is_modal() {
-        Modes::modal(&scenario.structure)
-    } else {
-        Modes::new(&scenario.beam)
-    };
-    let phi = modes.phi_of(key, &place)?[0];
+    let phi = system.tmds[0].phi[0];
     let mass = interval(x[2], sigma[2]);
     Ok(TmdUpdate {
         f_structure_hz: p.f_structure_hz,
@@ -379,7 +357,7 @@ pub fn update_tmd(
             lo: mass.lo * phi * phi,
             hi: mass.hi * phi * phi,
         },
-        configured_mass_kg: tmd.mass_kg,
+        configured_mass_kg: m0,
         f_tmd_hz: interval(x[0], sigma[0]),
         tmd_damping_ratio: interval(x[1], sigma[1]),
         log_likelihood_ratio: nll_bare - nll_tmd - 1.5 * (compared as f64).ln(),
