@@ -436,7 +436,8 @@ fn light_tuned_tmds_whose_pair_merges_are_found_on_hammer_tests_by_their_decays_
     // Before the test ran on free decays, 5 of these 16 were found (9 with it, 4 by it), and
     // 1 bare span was called a TMD by the modes' pair test; with the damping ceiling and its
     // refitted calibration, 11 are found and 2 bare spans called TMDs (one by the ceiling,
-    // none by the decay's spectrum).
+    // none by the decay's spectrum); with the calibration refitted with the unfitted
+    // ceiling, 1.
     assert!(hits >= 7, "{hits} of 16 found");
     assert!(
         hits_by_spectrum >= 2,
@@ -467,23 +468,30 @@ fn by_damping(o: &&Outcome) -> bool {
     spoke_for_tmd(&o.evidence, "damping-ceiling")
 }
 
+/// 40 records with a Den Hartog TMD of μ 1-10 % and 40 bare (`light_tuned_draws`), decided
+/// by default and with `identify.natural_damping_ceiling = 1`, which turns both damping
+/// ceilings off: [TMDs, bare, TMDs with the ceilings off, bare with them off].
+fn with_and_without_ceilings(seed: u64, excitation_weights: [f64; 3]) -> [Vec<Outcome>; 4] {
+    let draws =
+        |cfg: &WorkspaceConfig| light_tuned_draws(cfg, seed, excitation_weights, [0.01, 0.1], 40);
+    let (tmds, bare) = draws(&WorkspaceConfig::default());
+    let off = WorkspaceConfig::default()
+        .with_sets(&["identify.natural_damping_ceiling=1".to_string()])
+        .expect("sets");
+    let (tmds_off, bare_off) = draws(&off);
+    [tmds, bare, tmds_off, bare_off]
+}
+
 #[test]
 fn tuned_tmds_of_one_to_ten_percent_are_found_by_their_merged_modes_damping() {
     // Ambient records and hammer tests: 40 with a Den Hartog TMD of μ 1-10 % (its pair's
     // modes damped at 3-11 %, beyond natural modes' 3 % ceiling) and 40 bare. Seed 13: not
     // a draw anything was tuned on (the ceiling's band-top condition came from seed 12).
-    let draws =
-        |cfg: &WorkspaceConfig| light_tuned_draws(cfg, 13, [1.0, 1.0, 0.0], [0.01, 0.1], 40);
-    let (tmds, bare) = draws(&WorkspaceConfig::default());
+    let [tmds, bare, tmds_off, _] = with_and_without_ceilings(13, [1.0, 1.0, 0.0]);
     let hits = tmds.iter().filter(found).count();
     let hits_by_damping = tmds.iter().filter(found).filter(by_damping).count();
     let false_alarms = bare.iter().filter(found).count();
     let bare_by_damping = bare.iter().filter(by_damping).count();
-    // `identify.natural_damping_ceiling = 1` turns the test off: the same draw without it.
-    let off = WorkspaceConfig::default()
-        .with_sets(&["identify.natural_damping_ceiling=1".to_string()])
-        .expect("sets");
-    let (tmds_off, _) = draws(&off);
     let hits_off = tmds_off.iter().filter(found).count();
     eprintln!(
         "{hits} of 40 tuned TMDs found ({hits_by_damping} by the damping ceiling, {hits_off} \
@@ -509,6 +517,59 @@ fn tuned_tmds_of_one_to_ten_percent_are_found_by_their_merged_modes_damping() {
         hits_off + 6 <= hits,
         "{hits_off} found with the ceiling off"
     );
+}
+
+#[test]
+fn tuned_tmds_on_crossings_are_found_by_damping_where_the_spectrum_is_not_fitted() {
+    // Crossings: 40 with a Den Hartog TMD of μ 1-10 % and 40 bare spans. A crossing's modes
+    // are damped and short-lived, its Welch peaks span too few lines for the `merged-pair`
+    // fit, so a merged pair has only its damping (beyond 5 % without a fit) to show; such a
+    // TMD has no estimates. Seed 15: not a draw anything was tuned on.
+    let [tmds, bare, tmds_off, bare_off] = with_and_without_ceilings(15, [0.0, 0.0, 1.0]);
+    let unfitted = |o: &&Outcome| o.verdict == Verdict::TuningUnknown;
+    let hits = tmds.iter().filter(found).count();
+    let hits_unfitted = tmds.iter().filter(unfitted).count();
+    let false_alarms = bare.iter().filter(found).count();
+    let bare_unfitted = bare.iter().filter(unfitted).count();
+    let hits_off = tmds_off.iter().filter(found).count();
+    let false_alarms_off = bare_off.iter().filter(found).count();
+    eprintln!(
+        "{hits} of 40 tuned TMDs on crossings found ({hits_unfitted} without a spectrum fit, \
+         {hits_off} with the ceilings off); {false_alarms} of 40 bare crossings called TMDs \
+         ({bare_unfitted} without a fit; {false_alarms_off} with the ceilings off)"
+    );
+    // Measured: 18 found, 6 of them without a fit, 4 with both ceilings off; 5 bare crossings
+    // called TMDs, none without a fit (2 would be, but a pair beside the damped mode takes
+    // turns: the record is undecided) and 2 with the ceilings off (a mass crossing a bare
+    // span smears its mode into a damped-looking one: crossings are the blind decision's
+    // weakest family, see the README).
+    assert!(hits >= 15, "{hits} of 40 found");
+    assert!(
+        hits_unfitted >= 4,
+        "{hits_unfitted} found without a spectrum fit"
+    );
+    assert!(
+        hits_off + 10 <= hits,
+        "{hits_off} found with the ceilings off"
+    );
+    assert!(
+        bare_unfitted <= 1,
+        "{bare_unfitted} bare crossings called TMDs without a fit"
+    );
+    assert!(
+        false_alarms <= 6,
+        "{false_alarms} of 40 bare crossings called TMDs"
+    );
+    assert_eq!(tmds_off.iter().filter(unfitted).count(), 0);
+    // A TMD found without a fit has no estimates, and says why.
+    for o in tmds.iter().chain(&bare).filter(unfitted) {
+        assert!(o.f_tmd_hz.is_none() && o.mass_ratio.is_none(), "{}", o.id);
+        assert!(
+            o.evidence
+                .iter()
+                .any(|e| e.test == "damping-ceiling" && e.llr > 0.0)
+        );
+    }
 }
 
 #[test]

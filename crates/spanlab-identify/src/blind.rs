@@ -93,6 +93,17 @@ pub struct DetectionCriteria {
     /// sensors' anti-alias roll-off shapes the spectrum (bare spans' modes at 47-48 Hz
     /// damped at 3.4-5.5 %; no TMD of the development set made a lone mode above 40 Hz).
     pub natural_damping_ceiling: f64,
+    /// Where the `merged-pair` fit did not run or declined (a crossing's peaks too narrow
+    /// for its lines, a band of too few lines), the ceiling's term is given to a lone mode
+    /// damped beyond this factor times `natural_damping_ceiling` (5 % at the default 3 %),
+    /// with the same station and band conditions but no shape check (a mass on the span
+    /// turns the shapes whether a TMD acts or not). The TMD it finds has no estimates
+    /// (verdict `tuning-unknown`: the fit that would give them is missing); where the
+    /// record's likeliest pair takes turns (`drift`), the damped mode is the drift's smear
+    /// and the record is undecided. Chosen on the development draw (seed 1: 21 more TMDs
+    /// found, 3 more bare spans called TMDs; at 4 %, 28 and 4), checked on seed 14 (22 and
+    /// 2; at 4 %, 27 and 4).
+    pub unfitted_ceiling_factor: f64,
     /// Width of that term, natural-log units.
     pub lone_damping_width: f64,
     /// Largest value of that term.
@@ -202,6 +213,7 @@ impl Default for DetectionCriteria {
             pair_damping_sigma: 1.0,
             single_mode_penalty: 1.0,
             natural_damping_ceiling: 0.03,
+            unfitted_ceiling_factor: 5.0 / 3.0,
             lone_damping_width: 0.15,
             lone_damping_limit: 3.0,
             spectrum_sigma: 0.4,
@@ -211,8 +223,8 @@ impl Default for DetectionCriteria {
             structure_damping_sigma: std::f64::consts::LN_2,
             // Fitted by `spanlab detection-set datasets/tmd-detection.toml --calibrate` on
             // the development draw (seed 1, 2000 records).
-            calibration_slope: 0.716,
-            calibration_offset: 0.586,
+            calibration_slope: 0.713,
+            calibration_offset: 0.553,
             tuning_tolerance: 0.05,
             damping_band: (0.6, 1.4),
             interval_draws: 200,
@@ -266,6 +278,9 @@ pub enum Verdict {
     OverDamped,
     /// Tuned, damped below the band.
     UnderDamped,
+    /// A TMD's merged pair, by its damping and one shape, whose spectrum was not fitted:
+    /// no estimates, so no tuning or damping verdict.
+    TuningUnknown,
     /// No decision possible (see the reason).
     Undecided,
 }
@@ -280,6 +295,7 @@ impl Verdict {
             Verdict::DetunedHigh => "TMD detuned high",
             Verdict::OverDamped => "TMD over-damped",
             Verdict::UnderDamped => "TMD under-damped",
+            Verdict::TuningUnknown => "TMD present, tuning not identified",
             Verdict::Undecided => "undecided",
         }
     }
@@ -997,6 +1013,49 @@ pub fn detect_tmd(
     d
 }
 
+/// The `drift` test of a pair on a stationary record (see [`crate::drift`]): its evidence,
+/// and whether the two modes take turns (one mode that drifted), or None where the test
+/// does not run.
+fn drift_evidence(
+    modal: &ModalResult,
+    signals: Option<StructureSignals<'_>>,
+    lo_m: &Mode,
+    hi_m: &Mode,
+    c: &DetectionCriteria,
+) -> Option<(Evidence, bool)> {
+    let dr = signals
+        .filter(|_| modal.excitation == Excitation::Ambient)
+        .and_then(|s| {
+            pair_drift(
+                s,
+                lo_m.frequency_hz,
+                hi_m.frequency_hz,
+                c.drift_min_segments,
+            )
+        })?;
+    let drifts = dr.p_value <= c.drift_max_p_value && dr.turn_np >= c.drift_min_turn_np;
+    let e = Evidence {
+        test: "drift",
+        llr: 0.0,
+        says: format!(
+            "over {} segments of {:.1} s, ln(P₋/P₊) follows the clock with R² {:.2} (tail \
+             probability {:.1e}), swinging {:.1} nepers, turning {:.1}{}",
+            dr.segments,
+            dr.segment_s,
+            dr.r_squared,
+            dr.p_value,
+            dr.swing_np,
+            dr.turn_np,
+            if drifts {
+                ": the two modes take turns, one mode that drifted"
+            } else {
+                ": they ring together"
+            }
+        ),
+    };
+    Some((e, drifts))
+}
+
 /// Why drifting modes leave the modal test undecided (the tail of both drift reasons).
 const DRIFT_REASON: &str = "whose frequency changes during the record (a mass on the span); \
      the modes are not an LTI system's, so the modal test cannot decide (give --f0-hz, or \
@@ -1201,7 +1260,18 @@ fn detect_on_modes(
     let one_shape_mac = fit_mac
         .map(|m| half_power_mac.map_or(m, |h| m.max(h)))
         .filter(|&m| inside && stations >= 2 && m >= c.merged_min_mac);
-    let ceiling_llr = one_shape_mac.map(|_| c.ceiling_llr(lone_xi));
+    // No fit: a mode damped beyond the (higher) unfitted ceiling, of one shape at its
+    // half-power points.
+    let unfitted_mac = half_power_mac.filter(|_| {
+        tested.is_none()
+            && !pair_wins_anyway
+            && inside
+            && stations >= 2
+            && lone_xi > c.unfitted_ceiling_factor * c.natural_damping_ceiling
+    });
+    let ceiling_llr = one_shape_mac
+        .or(unfitted_mac)
+        .map(|_| c.ceiling_llr(lone_xi));
     let lone_llr = lone_base.map(|l| l + ceiling_llr.unwrap_or(0.0) + merged_llr.unwrap_or(0.0));
     let modes_says = format!(
         "{} modes: {}",
@@ -1270,6 +1340,63 @@ fn detect_on_modes(
                     100.0 * c.natural_damping_ceiling
                 ),
             });
+        }
+        if let (Some(t), Some(h)) = (ceiling_llr, unfitted_mac) {
+            evidence.push(Evidence {
+                test: "damping-ceiling",
+                llr: t,
+                says: format!(
+                    "no spectrum fit, so no shape check (MAC at the mode's half-power points \
+                     {h:.3}); damped at {:.2} %, beyond the ceiling without a fit of {:.1} %",
+                    100.0 * lone_xi,
+                    100.0 * c.unfitted_ceiling_factor * c.natural_damping_ceiling
+                ),
+            });
+            let p = c.probability(llr);
+            // A damped mode beside a pair that takes turns is the drift's smear.
+            let drifting = best.as_ref().and_then(|b| {
+                let (lo_m, hi_m) = (&usable[b.low], &usable[b.high]);
+                drift_evidence(modal, signals, lo_m, hi_m, c)
+                    .filter(|(_, drifts)| *drifts)
+                    .map(|(e, _)| (e, (lo_m.frequency_hz, hi_m.frequency_hz)))
+            });
+            if p >= 0.5
+                && let Some((e, (lo_hz, hi_hz))) = drifting
+            {
+                evidence.push(e);
+                return TmdDecision {
+                    pair_hz: Some((lo_hz, hi_hz)),
+                    ..TmdDecision::undecided(
+                        format!(
+                            "the modes drift: the pair {lo_hz:.2} / {hi_hz:.2} Hz takes turns in \
+                             the record instead of ringing together, as one mode does \
+                             {DRIFT_REASON}; the mode at {:.2} Hz, damped at {:.1} %, may be \
+                             its smear",
+                            m.frequency_hz,
+                            100.0 * lone_xi
+                        ),
+                        evidence,
+                    )
+                };
+            }
+            if p >= 0.5 {
+                return TmdDecision {
+                    present: true,
+                    probability: p,
+                    verdict: Verdict::TuningUnknown,
+                    reason: format!(
+                        "no identified pair makes a TMD; the mode at {:.2} Hz is damped at {:.1} %, \
+                         beyond natural modes and the ceiling without a fit: a merged pair, \
+                         whose spectrum the merged-pair test could not fit (too few lines or \
+                         too narrow a peak), so the TMD's frequency, mass and damping are not \
+                         identified",
+                        m.frequency_hz,
+                        100.0 * lone_xi
+                    ),
+                    log_likelihood_ratio: llr,
+                    ..TmdDecision::undecided(String::new(), evidence)
+                };
+            }
         }
         if let Some(MergedTest { fit: f, llr: t }) = tested {
             let centre_hz = m.frequency_hz;
@@ -1398,37 +1525,8 @@ fn detect_on_modes(
     }
     // A pair on a stationary record must ring together; one mode pulled down and let back
     // by a mass on the span takes turns at the two frequencies.
-    let drift = signals
-        .filter(|_| modal.excitation == Excitation::Ambient)
-        .and_then(|s| {
-            pair_drift(
-                s,
-                lo_m.frequency_hz,
-                hi_m.frequency_hz,
-                c.drift_min_segments,
-            )
-        });
-    if let Some(dr) = drift {
-        let drifts = dr.p_value <= c.drift_max_p_value && dr.turn_np >= c.drift_min_turn_np;
-        evidence.push(Evidence {
-            test: "drift",
-            llr: 0.0,
-            says: format!(
-                "over {} segments of {:.1} s, ln(P₋/P₊) follows the clock with R² {:.2} (tail \
-                 probability {:.1e}), swinging {:.1} nepers, turning {:.1}{}",
-                dr.segments,
-                dr.segment_s,
-                dr.r_squared,
-                dr.p_value,
-                dr.swing_np,
-                dr.turn_np,
-                if drifts {
-                    ": the two modes take turns, one mode that drifted"
-                } else {
-                    ": they ring together"
-                }
-            ),
-        });
+    if let Some((e, drifts)) = drift_evidence(modal, signals, lo_m, hi_m, c) {
+        evidence.push(e);
         if drifts {
             return TmdDecision {
                 pair_hz,

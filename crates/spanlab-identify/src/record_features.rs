@@ -384,6 +384,7 @@ fn verdict_key(v: Verdict) -> &'static str {
         Verdict::DetunedHigh => "detuned-high",
         Verdict::OverDamped => "over-damped",
         Verdict::UnderDamped => "under-damped",
+        Verdict::TuningUnknown => "tuning-unknown",
         Verdict::Undecided => "undecided",
     }
 }
