@@ -538,11 +538,11 @@ fn tuned_tmds_on_crossings_are_found_by_damping_where_the_spectrum_is_not_fitted
          {hits_off} with the ceilings off); {false_alarms} of 40 bare crossings called TMDs \
          ({bare_unfitted} without a fit; {false_alarms_off} with the ceilings off)"
     );
-    // Measured: 18 found, 6 of them without a fit, 4 with both ceilings off; 5 bare crossings
-    // called TMDs, none without a fit (2 would be, but a pair beside the damped mode takes
-    // turns: the record is undecided) and 2 with the ceilings off (a mass crossing a bare
-    // span smears its mode into a damped-looking one: crossings are the blind decision's
-    // weakest family, see the README).
+    // Measured: 18 found, 6 of them without a fit, 4 with both ceilings off; 3 bare crossings
+    // called TMDs, none without a fit (4 would be called, 2 of them without a fit, but a
+    // pair beside the damped mode takes turns: the record is undecided) and 2 with the
+    // ceilings off (a mass crossing a bare span smears its mode into a damped-looking one:
+    // crossings are the blind decision's weakest family, see the README).
     assert!(hits >= 15, "{hits} of 40 found");
     assert!(
         hits_unfitted >= 4,
@@ -557,7 +557,7 @@ fn tuned_tmds_on_crossings_are_found_by_damping_where_the_spectrum_is_not_fitted
         "{bare_unfitted} bare crossings called TMDs without a fit"
     );
     assert!(
-        false_alarms <= 6,
+        false_alarms <= 4,
         "{false_alarms} of 40 bare crossings called TMDs"
     );
     assert_eq!(tmds_off.iter().filter(unfitted).count(), 0);

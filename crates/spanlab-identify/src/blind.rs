@@ -27,7 +27,9 @@
 //! the pair's shapes differ. Without any pair, the most damped mode may be a merged pair:
 //! its `damping` term, capped at 0 and less `single_mode_penalty`, raises doubt but does not
 //! decide; with two stations or more and one shape across its band, damping beyond natural
-//! modes' ceiling may (`damping-ceiling`, `natural_damping_ceiling`); so may its spectrum
+//! modes' ceiling may (`damping-ceiling`, `natural_damping_ceiling`; where its spectrum
+//! was not fitted, beyond a higher ceiling and without estimates: `tuning-unknown`,
+//! `unfitted_ceiling_factor`); so may its spectrum
 //! (`merged-pair`: the two-DOF pair against one mode, fitted to the
 //! first singular value of an ambient record's Welch average or of a free decay's
 //! whole-record DFT, [`crate::merged_pair`]; the statistic times
@@ -35,7 +37,8 @@
 //! within `comb_ratio` are one drifting mode (a
 //! mass on the span): the modal test is then undecided. So is a winning pair on an ambient
 //! record whose two modes take turns in it instead of ringing together ([`crate::drift`]):
-//! the two ends of one mode's drift. The record's probability is
+//! the two ends of one mode's drift; and so is a lone mode that would decide beside a pair
+//! that takes turns (the drift's smear). The record's probability is
 //! σ(a·LLR + b), with (a, b) fitted on the development draw of the labelled set
 //! (`datasets/tmd-detection.toml`, seed 1) and reported on another draw (seed 2).
 
@@ -100,7 +103,7 @@ pub struct DetectionCriteria {
     /// turns the shapes whether a TMD acts or not). The TMD it finds has no estimates
     /// (verdict `tuning-unknown`: the fit that would give them is missing); where the
     /// record's likeliest pair takes turns (`drift`), the damped mode is the drift's smear
-    /// and the record is undecided. Chosen on the development draw (seed 1: 21 more TMDs
+    /// and the record is undecided, as for every lone-mode decision. Chosen on the development draw (seed 1: 21 more TMDs
     /// found, 3 more bare spans called TMDs; at 4 %, 28 and 4), checked on seed 14 (22 and
     /// 2; at 4 %, 27 and 4).
     pub unfitted_ceiling_factor: f64,
@@ -1013,6 +1016,41 @@ pub fn detect_tmd(
     d
 }
 
+/// A lone damped mode beside a pair (the record's likeliest, `best`) that takes turns is the
+/// smear of one mode that drifted: the record is undecided (the drift's evidence joins
+/// `evidence`). None when there is no pair, or it rings together, or the test does not run.
+fn drift_smear(
+    modal: &ModalResult,
+    signals: Option<StructureSignals<'_>>,
+    best: &Option<Candidate>,
+    usable: &[Mode],
+    lone: &Mode,
+    evidence: &mut Vec<Evidence>,
+    c: &DetectionCriteria,
+) -> Option<TmdDecision> {
+    let b = best.as_ref()?;
+    let (lo_m, hi_m) = (&usable[b.low], &usable[b.high]);
+    let (e, drifts) = drift_evidence(modal, signals, lo_m, hi_m, c)?;
+    if !drifts {
+        return None;
+    }
+    evidence.push(e);
+    let (lo_hz, hi_hz) = (lo_m.frequency_hz, hi_m.frequency_hz);
+    Some(TmdDecision {
+        pair_hz: Some((lo_hz, hi_hz)),
+        ..TmdDecision::undecided(
+            format!(
+                "the modes drift: the pair {lo_hz:.2} / {hi_hz:.2} Hz takes turns in the record \
+                 instead of ringing together, as one mode does {DRIFT_REASON}; the mode at \
+                 {:.2} Hz, damped at {:.1} %, may be its smear",
+                lone.frequency_hz,
+                100.0 * lone.damping_ratio.unwrap_or(0.0)
+            ),
+            evidence.clone(),
+        )
+    })
+}
+
 /// The `drift` test of a pair on a stationary record (see [`crate::drift`]): its evidence,
 /// and whether the two modes take turns (one mode that drifted), or None where the test
 /// does not run.
@@ -1353,31 +1391,10 @@ fn detect_on_modes(
                 ),
             });
             let p = c.probability(llr);
-            // A damped mode beside a pair that takes turns is the drift's smear.
-            let drifting = best.as_ref().and_then(|b| {
-                let (lo_m, hi_m) = (&usable[b.low], &usable[b.high]);
-                drift_evidence(modal, signals, lo_m, hi_m, c)
-                    .filter(|(_, drifts)| *drifts)
-                    .map(|(e, _)| (e, (lo_m.frequency_hz, hi_m.frequency_hz)))
-            });
             if p >= 0.5
-                && let Some((e, (lo_hz, hi_hz))) = drifting
+                && let Some(d) = drift_smear(modal, signals, &best, &usable, m, &mut evidence, c)
             {
-                evidence.push(e);
-                return TmdDecision {
-                    pair_hz: Some((lo_hz, hi_hz)),
-                    ..TmdDecision::undecided(
-                        format!(
-                            "the modes drift: the pair {lo_hz:.2} / {hi_hz:.2} Hz takes turns in \
-                             the record instead of ringing together, as one mode does \
-                             {DRIFT_REASON}; the mode at {:.2} Hz, damped at {:.1} %, may be \
-                             its smear",
-                            m.frequency_hz,
-                            100.0 * lone_xi
-                        ),
-                        evidence,
-                    )
-                };
+                return d;
             }
             if p >= 0.5 {
                 return TmdDecision {
@@ -1426,6 +1443,11 @@ fn detect_on_modes(
                 ),
             });
             let p = c.probability(llr);
+            if p >= 0.5
+                && let Some(d) = drift_smear(modal, signals, &best, &usable, m, &mut evidence, c)
+            {
+                return d;
+            }
             if p >= 0.5
                 && let Some(poles) = f.sys.poles()
             {
