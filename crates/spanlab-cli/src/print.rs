@@ -10,9 +10,34 @@ use spanlab_workbench::{Log, Result, WorkspaceConfig};
 
 use crate::args::{FeaturesArgs, SimulateArgs};
 
+/// Prints a line on stdout through [`line`].
+macro_rules! out {
+    ($($arg:tt)*) => {
+        line(format_args!($($arg)*))
+    };
+}
+
+/// Writes one line on stdout. A reader that closed the pipe early (`spanlab … | head`) ends
+/// the program quietly (exit status 0), as command-line tools do, instead of a panic; any
+/// other write error ends it with a message and status 1.
+fn line(args: std::fmt::Arguments) {
+    use std::io::Write;
+    let mut stdout = std::io::stdout().lock();
+    if let Err(e) = stdout
+        .write_fmt(args)
+        .and_then(|()| stdout.write_all(b"\n"))
+    {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("error: writing to stdout: {e}");
+        std::process::exit(1);
+    }
+}
+
 /// Prints a JSON value on stdout.
 pub fn json(v: &Value) -> Result<()> {
-    println!("{}", serde_json::to_string_pretty(v)?);
+    out!("{}", serde_json::to_string_pretty(v)?);
     Ok(())
 }
 
@@ -37,13 +62,16 @@ pub fn simulate(cfg: &WorkspaceConfig, a: &SimulateArgs, as_json: bool, log: Log
             finished_json(&report.recorded),
         ))?;
     } else {
-        println!(
+        out!(
             "{:<10} {:>10} {:>16} {:>16}",
-            "channel", "x [m]", "max|a| [m/s2]", "sum a^2"
+            "channel",
+            "x [m]",
+            "max|a| [m/s2]",
+            "sum a^2"
         );
         let x = |p: Option<f64>| p.map_or("-".to_string(), |x| format!("{x:.3}"));
         for st in &r.stations {
-            println!(
+            out!(
                 "{:<10} {:>10} {:>16.5e} {:>16.5e}",
                 st.name,
                 x(st.position_m),
@@ -53,7 +81,7 @@ pub fn simulate(cfg: &WorkspaceConfig, a: &SimulateArgs, as_json: bool, log: Log
         }
         for t in &r.tmds {
             let acc = &t.total_acceleration_m_per_s2;
-            println!(
+            out!(
                 "{:<10} {:>10} {:>16.5e} {:>16.5e}",
                 t.name,
                 x(t.position_m),
@@ -71,13 +99,13 @@ pub fn eigen(e: &EigenReport, as_json: bool) -> Result<()> {
         return json(&serde_json::to_value(e)?);
     }
     match e.mass_at_m {
-        Some(x) => println!("frozen system with the {} kg mass at x = {x} m", e.mass_kg),
-        None => println!("frozen system without the moving mass"),
+        Some(x) => out!("frozen system with the {} kg mass at x = {x} m", e.mass_kg),
+        None => out!("frozen system without the moving mass"),
     }
     for (label, m) in [("without TMD", &e.without_tmd), ("with TMD", &e.with_tmd)] {
-        println!("{label}:");
+        out!("{label}:");
         for (f, z) in m.frequencies_hz.iter().zip(&m.damping_ratios) {
-            println!("  {f:>9.3} Hz   xi = {z:.5}");
+            out!("  {f:>9.3} Hz   xi = {z:.5}");
         }
     }
     Ok(())
@@ -88,7 +116,7 @@ pub fn design(d: &DesignReport, as_json: bool) -> Result<()> {
     if as_json {
         return json(&d.json());
     }
-    println!(
+    out!(
         "TMD design for m = {} kg, mu = m/(rho A L) = {:.4} (modal {:.4}), f1 = {:.3} Hz, xi1 = {}",
         d.tmd_mass_kg,
         d.mass_ratio,
@@ -96,13 +124,16 @@ pub fn design(d: &DesignReport, as_json: bool) -> Result<()> {
         d.primary_frequency_hz,
         d.primary_damping_ratio
     );
-    println!(
+    out!(
         "{:<22} {:>10} {:>10} {:>12}",
-        "method", "f [Hz]", "xi", "k [kN/m]"
+        "method",
+        "f [Hz]",
+        "xi",
+        "k [kN/m]"
     );
     for r in &d.rows {
         let name = serde_json::to_value(r.method)?;
-        println!(
+        out!(
             "{:<22} {:>10.3} {:>10.4} {:>12.2}",
             name.as_str().unwrap_or("?"),
             r.frequency_hz,
@@ -110,7 +141,7 @@ pub fn design(d: &DesignReport, as_json: bool) -> Result<()> {
             r.stiffness_n_per_m / 1e3
         );
     }
-    println!(
+    out!(
         "den-hartog-paper (the paper's printed form) reproduces its Table 3: 7.90 Hz, 0.2692, 68.53 kN/m"
     );
     Ok(())
@@ -127,7 +158,7 @@ pub fn analyze(report: &AnalyzeReport, as_json: bool) -> Result<()> {
             continue;
         };
         let f0 = run.identify.f0_hz;
-        println!(
+        out!(
             "{}  ({:.2} Hz, f_s = {f0:.2} Hz{}): TMD {} (probability {:.2})",
             run.record.source.display(),
             run.record.fs_hz,
@@ -145,13 +176,18 @@ pub fn analyze(report: &AnalyzeReport, as_json: bool) -> Result<()> {
         if let Some(d) = &run.tmd {
             print_decision(d);
         }
-        println!(
+        out!(
             "  {:<22} {:>7} {:>9} {:>9} {:>9} {:>7}  peaks [Hz]",
-            "channel", "score", "f_low", "f_high", "f_tmd", "mu_m"
+            "channel",
+            "score",
+            "f_low",
+            "f_high",
+            "f_tmd",
+            "mu_m"
         );
         for c in &r.channels {
             let s = &c.split;
-            println!(
+            out!(
                 "  {:<22} {:>7.2} {:>9} {:>9} {:>9} {:>7}  {}",
                 c.name,
                 s.score,
@@ -163,7 +199,7 @@ pub fn analyze(report: &AnalyzeReport, as_json: bool) -> Result<()> {
             );
             if let Some(a) = an.iter().find(|a| a.name == c.name) {
                 let xi = a.fundamental.free_decay.map(|d| d.damping_ratio);
-                println!(
+                out!(
                     "  {:<22} fundamental {} Hz, free-decay damping {}",
                     "",
                     f(a.fundamental.frequency_hz),
@@ -178,7 +214,7 @@ pub fn analyze(report: &AnalyzeReport, as_json: bool) -> Result<()> {
 /// The TMD decision (blind, or the model updating's): verdict, reason, estimates with their
 /// 90 % intervals, evidence.
 fn print_decision(d: &spanlab_identify::TmdDecision) {
-    println!(
+    out!(
         "  verdict: {} (p = {:.2}): {}",
         d.verdict.text(),
         d.probability,
@@ -194,7 +230,7 @@ fn print_decision(d: &spanlab_identify::TmdDecision) {
     ];
     for (name, e, k) in rows {
         if let Some(e) = e {
-            println!(
+            out!(
                 "    {name:<18} {:>9.3}   90 % [{:.3}, {:.3}]",
                 k * e.value,
                 k * e.lo,
@@ -203,7 +239,7 @@ fn print_decision(d: &spanlab_identify::TmdDecision) {
         }
     }
     for e in &d.evidence {
-        println!("    {:<17} {:>+7.2}  {}", e.test, e.llr, e.says);
+        out!("    {:<17} {:>+7.2}  {}", e.test, e.llr, e.says);
     }
 }
 
@@ -215,12 +251,19 @@ pub fn monitor(rows: &[spanlab_workbench::monitor::MonitorRow], as_json: bool) -
     let f = |v: Option<spanlab_identify::Estimate>, k: f64| {
         v.map_or("-".to_string(), |e| format!("{:.3}", k * e.value))
     };
-    println!(
+    out!(
         "{:>5} {:>10} {:>6} {:<18} {:>9} {:>9} {:>7} {:>8}  file",
-        "#", "time", "p", "verdict", "f_s [Hz]", "f_t [Hz]", "mu", "xi_t [%]"
+        "#",
+        "time",
+        "p",
+        "verdict",
+        "f_s [Hz]",
+        "f_t [Hz]",
+        "mu",
+        "xi_t [%]"
     );
     for r in rows {
-        println!(
+        out!(
             "{:>5} {:>10.1} {:>6.2} {:<18} {:>9} {:>9} {:>7} {:>8}  {}",
             r.index,
             r.time,
@@ -271,7 +314,7 @@ pub fn detection_set(
     if as_json {
         return json(&doc);
     }
-    println!(
+    out!(
         "{} records (seed {}), calibration a = {:.3}, b = {:.3}, {:.0} s",
         rep.records,
         spec.seed,
@@ -279,12 +322,16 @@ pub fn detection_set(
         cal.1,
         t0.elapsed().as_secs_f64()
     );
-    println!(
+    out!(
         "{:<40} {:>8} {:>8} {:>9} {:>10}",
-        "group", "records", "correct", "accuracy", "undecided"
+        "group",
+        "records",
+        "correct",
+        "accuracy",
+        "undecided"
     );
     for r in &rep.accuracy {
-        println!(
+        out!(
             "{:<40} {:>8} {:>8} {:>8.1}% {:>10}",
             r.group,
             r.records,
@@ -293,22 +340,29 @@ pub fn detection_set(
             r.undecided
         );
     }
-    println!(
+    out!(
         "expected calibration error {:.3}",
         rep.expected_calibration_error
     );
-    println!(
+    out!(
         "{:<12} {:>8} {:>10} {:>9}",
-        "p", "records", "mean p", "observed"
+        "p",
+        "records",
+        "mean p",
+        "observed"
     );
     for b in &rep.reliability {
-        println!(
+        out!(
             "{:.1}-{:.1}      {:>8} {:>10.3} {:>9.3}",
-            b.p_range.0, b.p_range.1, b.records, b.mean_probability, b.observed
+            b.p_range.0,
+            b.p_range.1,
+            b.records,
+            b.mean_probability,
+            b.observed
         );
     }
     let pct = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{:.1} %", 100.0 * x));
-    println!(
+    out!(
         "detected TMDs with estimates: {}; median |f_t error| {}, median |mu error| {}",
         rep.estimated,
         pct(rep.f_tmd_median_abs_error),
@@ -371,12 +425,17 @@ pub fn validate(checks: &[Check], out: Option<&Path>, as_json: bool, log: Log) -
     if as_json {
         json(&serde_json::json!({ "checks": checks, "failed": failed }))?;
     } else {
-        println!(
+        out!(
             "{:<42} {:>13} {:>13} {:>10} {:<6} {:<5} reference",
-            "check", "expected", "obtained", "tolerance", "unit", "pass"
+            "check",
+            "expected",
+            "obtained",
+            "tolerance",
+            "unit",
+            "pass"
         );
         for c in checks {
-            println!(
+            out!(
                 "{:<42} {:>13.6e} {:>13.6e} {:>10.1e} {:<6} {:<5} {}",
                 c.name,
                 c.expected,
@@ -387,7 +446,7 @@ pub fn validate(checks: &[Check], out: Option<&Path>, as_json: bool, log: Log) -
                 c.reference
             );
         }
-        println!(
+        out!(
             "{} checks, {} passed, {failed} failed",
             checks.len(),
             checks.len() - failed
@@ -415,7 +474,7 @@ pub fn claims(table: &Value) {
                         .collect()
                 })
                 .unwrap_or_default();
-            println!(
+            out!(
                 "{:<10} mode {:<11} {:>9.3} Hz  damping {:>7}  MPC {:.3}  shape {}",
                 r["run"].as_str().unwrap_or(""),
                 k,
@@ -427,7 +486,7 @@ pub fn claims(table: &Value) {
                 shape.join(" ")
             );
         } else if r.get("claim").is_some() {
-            println!(
+            out!(
                 "[{}] {}\n      paper:   {}\n      spanlab: {}",
                 r["agrees"].as_str().unwrap_or(""),
                 r["claim"].as_str().unwrap_or(""),
@@ -455,7 +514,7 @@ pub fn claims(table: &Value) {
                         .collect()
                 })
                 .unwrap_or_default();
-            println!(
+            out!(
                 "{:<10} {:<16} fundamental {:>9}  free-decay damping {:>7}  ridges: {}",
                 r["run"].as_str().unwrap_or(""),
                 r["channel"].as_str().unwrap_or(""),
@@ -478,7 +537,7 @@ pub fn modes(report: &spanlab_workbench::modes::ModesReport, as_json: bool) -> R
     }
     for r in &report.records {
         let res = &r.result;
-        println!(
+        out!(
             "{}  ({:.2} Hz{}, {:?}, band {:.2}-{:.2} Hz, {}{}): {} modes",
             r.record.source.display(),
             r.record.fs_hz,
@@ -502,10 +561,10 @@ pub fn modes(report: &spanlab_workbench::modes::ModesReport, as_json: bool) -> R
             res.modes.len()
         );
         if res.modes.is_empty() {
-            println!("  {}", spanlab_workbench::modes::no_modes_text(res));
+            out!("  {}", spanlab_workbench::modes::no_modes_text(res));
             continue;
         }
-        println!(
+        out!(
             "  {:>4} {:>10} {:>9} {:>8} {:>8} {:>6} {:>6}  shape ({})",
             "mode",
             "f [Hz]",
@@ -525,7 +584,7 @@ pub fn modes(report: &spanlab_workbench::modes::ModesReport, as_json: bool) -> R
         for (k, m) in res.modes.iter().enumerate() {
             // FDD and EFDD read one line per mode: no spread, no poles.
             let ssi = res.method == spanlab_workbench::modes::Method::Ssi;
-            println!(
+            out!(
                 "  {:>4} {:>10.3} {:>9} {:>8} {:>8} {:>6.3} {:>6}  {}",
                 k + 1,
                 m.frequency_hz,

@@ -177,6 +177,24 @@ fn bad_input_is_an_error_naming_the_key_and_leaves_no_file() {
 }
 
 #[test]
+fn a_reader_that_closes_the_pipe_early_ends_the_run_quietly() {
+    // `spanlab … | head`: the reader is gone before the first line is written. Before, the
+    // first `println!` panicked ("failed printing to stdout: Broken pipe").
+    let mut child = Command::new(env!("CARGO_BIN_EXE_spanlab"))
+        .args(["eigen", "--json"])
+        .current_dir(std::env::temp_dir())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run spanlab");
+    drop(child.stdout.take());
+    let out = child.wait_with_output().expect("wait");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{:?}: {stderr}", out.status);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}
+
+#[test]
 fn usage_errors_exit_with_status_2() {
     assert_eq!(spanlab(&["eigen", "--bogus"]).status.code(), Some(2));
     assert_eq!(
