@@ -10,6 +10,9 @@ use spanlab_workbench::{Log, Result, WorkspaceConfig};
 
 use crate::args::{FeaturesArgs, SimulateArgs};
 
+/// The exit status after a closed pipe: 128 + SIGPIPE (13).
+const BROKEN_PIPE_STATUS: i32 = 141;
+
 /// Prints a line on stdout through [`line`].
 macro_rules! out {
     ($($arg:tt)*) => {
@@ -18,8 +21,9 @@ macro_rules! out {
 }
 
 /// Writes one line on stdout. A reader that closed the pipe early (`spanlab … | head`) ends
-/// the program quietly (exit status 0), as command-line tools do, instead of a panic; any
-/// other write error ends it with a message and status 1.
+/// the program quietly with status 141 (128 + SIGPIPE, as the shell reports a tool the
+/// signal ended), instead of a panic; any other write error ends it with a message and
+/// status 1.
 fn line(args: std::fmt::Arguments) {
     use std::io::Write;
     let mut stdout = std::io::stdout().lock();
@@ -28,7 +32,7 @@ fn line(args: std::fmt::Arguments) {
         .and_then(|()| stdout.write_all(b"\n"))
     {
         if e.kind() == std::io::ErrorKind::BrokenPipe {
-            std::process::exit(0);
+            std::process::exit(BROKEN_PIPE_STATUS);
         }
         eprintln!("error: writing to stdout: {e}");
         std::process::exit(1);

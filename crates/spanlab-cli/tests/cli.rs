@@ -179,9 +179,19 @@ fn bad_input_is_an_error_naming_the_key_and_leaves_no_file() {
 #[test]
 fn a_reader_that_closes_the_pipe_early_ends_the_run_quietly() {
     // `spanlab … | head`: the reader is gone before the first line is written. Before, the
-    // first `println!` panicked ("failed printing to stdout: Broken pipe").
+    // first `println!` panicked ("failed printing to stdout: Broken pipe"). Now the run ends
+    // with status 141 (128 + SIGPIPE, what the shell reports for tools the signal ends), so
+    // a pipeline under `set -o pipefail` still sees that the output was cut.
+    // A command that computes for a while (20 records drawn and decided) before its first
+    // line, so that the pipe is closed by then.
+    let spec = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../datasets/tmd-detection.toml");
     let mut child = Command::new(env!("CARGO_BIN_EXE_spanlab"))
-        .args(["eigen", "--json"])
+        .args([
+            "detection-set",
+            spec.to_str().expect("path"),
+            "--records",
+            "20",
+        ])
         .current_dir(std::env::temp_dir())
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
@@ -190,7 +200,7 @@ fn a_reader_that_closes_the_pipe_early_ends_the_run_quietly() {
     drop(child.stdout.take());
     let out = child.wait_with_output().expect("wait");
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{:?}: {stderr}", out.status);
+    assert_eq!(out.status.code(), Some(141), "{stderr}");
     assert!(!stderr.contains("panicked"), "{stderr}");
 }
 

@@ -28,8 +28,8 @@
 //! its `damping` term, capped at 0 and less `single_mode_penalty`, raises doubt but does not
 //! decide; with two stations or more and one shape across its band, damping beyond natural
 //! modes' ceiling may (`damping-ceiling`, `natural_damping_ceiling`; where its spectrum
-//! was not fitted, beyond a higher ceiling and without estimates: `tuning-unknown`,
-//! `unfitted_ceiling_factor`); so may its spectrum
+//! was not fitted, beyond a higher ceiling, without the shape check and without estimates:
+//! `tuning-unknown`, `unfitted_ceiling_factor`); so may its spectrum
 //! (`merged-pair`: the two-DOF pair against one mode, fitted to the
 //! first singular value of an ambient record's Welch average or of a free decay's
 //! whole-record DFT, [`crate::merged_pair`]; the statistic times
@@ -50,7 +50,7 @@ use spanlab_modal::{Excitation, ModalResult, Mode, SingularSpectrum, mac};
 
 use crate::detect::{invert_split, logistic};
 use crate::drift::{StructureSignals, pair_drift};
-use crate::merged_pair::{MergedPairFit, fit_merged_pair};
+use crate::merged_pair::{Decline, MergedPairFit, fit_merged_pair};
 use crate::two_dof::{PairPoles, TwoDof, den_hartog, invert_pair, structure_accelerance};
 
 /// Every threshold and scale of the blind detector, in one place.
@@ -103,9 +103,9 @@ pub struct DetectionCriteria {
     /// turns the shapes whether a TMD acts or not). The TMD it finds has no estimates
     /// (verdict `tuning-unknown`: the fit that would give them is missing); where the
     /// record's likeliest pair takes turns (`drift`), the damped mode is the drift's smear
-    /// and the record is undecided, as for every lone-mode decision. Chosen on the development draw (seed 1: 21 more TMDs
-    /// found, 3 more bare spans called TMDs; at 4 %, 28 and 4), checked on seed 14 (22 and
-    /// 2; at 4 %, 27 and 4).
+    /// and the record is undecided, as for every lone-mode decision. Chosen on the
+    /// development draw (seed 1: 21 more TMDs found, 3 more bare spans called TMDs; at 4 %,
+    /// 28 and 4), checked on seed 14 (22 and 2; at 4 %, 27 and 4).
     pub unfitted_ceiling_factor: f64,
     /// Width of that term, natural-log units.
     pub lone_damping_width: f64,
@@ -281,8 +281,8 @@ pub enum Verdict {
     OverDamped,
     /// Tuned, damped below the band.
     UnderDamped,
-    /// A TMD's merged pair, by its damping and one shape, whose spectrum was not fitted:
-    /// no estimates, so no tuning or damping verdict.
+    /// A TMD's merged pair, found by its damping where its spectrum was not fitted: no
+    /// estimates, so no tuning or damping verdict.
     TuningUnknown,
     /// No decision possible (see the reason).
     Undecided,
@@ -1141,7 +1141,7 @@ fn merged_test(
     m: &Mode,
     stations: usize,
     c: &DetectionCriteria,
-) -> Option<MergedTest> {
+) -> Result<MergedTest, Decline> {
     let f_hz = m.frequency_hz;
     let below = modes
         .iter()
@@ -1162,7 +1162,7 @@ fn merged_test(
     });
     let xi = m.damping_ratio.unwrap_or(0.01);
     let fit = fit_merged_pair(s, f_hz, xi, (below, above), stations, degrees, c)?;
-    Some(MergedTest {
+    Ok(MergedTest {
         fit,
         llr: c.merged_llr(&fit),
     })
@@ -1266,10 +1266,10 @@ fn detect_on_modes(
         Excitation::FreeDecay => modal.decay_spectrum.as_ref(),
         Excitation::Auto => None,
     };
-    let tested = lone
+    let attempt = lone
         .zip(merged_spectrum)
         .filter(|_| !pair_wins_anyway)
-        .and_then(|(m, spectrum)| {
+        .map(|(m, spectrum)| {
             merged_test(
                 spectrum,
                 modal.excitation,
@@ -1280,6 +1280,9 @@ fn detect_on_modes(
                 c,
             )
         });
+    let tested = attempt.and_then(Result::ok);
+    // Why the test declined, when it ran and did.
+    let declined = attempt.and_then(Result::err);
     let merged = tested.map(|t| t.fit);
     let merged_llr = tested.map(|t| t.llr);
     // With two stations or more, a lone mode whose band keeps one shape and that is damped
@@ -1298,11 +1301,14 @@ fn detect_on_modes(
     let one_shape_mac = fit_mac
         .map(|m| half_power_mac.map_or(m, |h| m.max(h)))
         .filter(|&m| inside && stations >= 2 && m >= c.merged_min_mac);
-    // No fit: a mode damped beyond the (higher) unfitted ceiling, of one shape at its
-    // half-power points.
+    // The fit declined (too few lines across the peak; a best-fitting structure + TMD with
+    // an overdamped root, which gives no pair to estimate from; or the single mode's fit
+    // failed, which on the development draw happens on broad, damped peaks, 78 of seed 1's
+    // records): a mode damped beyond the (higher) unfitted ceiling gets the term; no shape
+    // check, its half-power MAC is only reported.
+    let unfit = declined;
     let unfitted_mac = half_power_mac.filter(|_| {
-        tested.is_none()
-            && !pair_wins_anyway
+        unfit.is_some()
             && inside
             && stations >= 2
             && lone_xi > c.unfitted_ceiling_factor * c.natural_damping_ceiling
@@ -1384,8 +1390,9 @@ fn detect_on_modes(
                 test: "damping-ceiling",
                 llr: t,
                 says: format!(
-                    "no spectrum fit, so no shape check (MAC at the mode's half-power points \
-                     {h:.3}); damped at {:.2} %, beyond the ceiling without a fit of {:.1} %",
+                    "no spectrum fit ({}), so no shape check (MAC at the mode's half-power \
+                     points {h:.3}); damped at {:.2} %, beyond the ceiling without a fit of {:.1} %",
+                    unfit.map_or("", |d| d.text()),
                     100.0 * lone_xi,
                     100.0 * c.unfitted_ceiling_factor * c.natural_damping_ceiling
                 ),
@@ -1404,11 +1411,11 @@ fn detect_on_modes(
                     reason: format!(
                         "no identified pair makes a TMD; the mode at {:.2} Hz is damped at {:.1} %, \
                          beyond natural modes and the ceiling without a fit: a merged pair, \
-                         whose spectrum the merged-pair test could not fit (too few lines or \
-                         too narrow a peak), so the TMD's frequency, mass and damping are not \
-                         identified",
+                         whose spectrum the merged-pair test could not fit ({}), so the TMD's \
+                         frequency, mass and damping are not identified",
                         m.frequency_hz,
-                        100.0 * lone_xi
+                        100.0 * lone_xi,
+                        unfit.map_or("", |d| d.text())
                     ),
                     log_likelihood_ratio: llr,
                     ..TmdDecision::undecided(String::new(), evidence)
@@ -1446,7 +1453,10 @@ fn detect_on_modes(
             if p >= 0.5
                 && let Some(d) = drift_smear(modal, signals, &best, &usable, m, &mut evidence, c)
             {
-                return d;
+                return TmdDecision {
+                    merged_pair: merged,
+                    ..d
+                };
             }
             if p >= 0.5
                 && let Some(poles) = f.sys.poles()

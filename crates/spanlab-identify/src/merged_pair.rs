@@ -39,6 +39,33 @@ use spanlab_modal::{SingularSpectrum, mac};
 use crate::blind::DetectionCriteria;
 use crate::two_dof::{TwoDof, den_hartog, structure_accelerance_complex};
 
+/// Why [`fit_merged_pair`] declined a lone mode's spectrum.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Decline {
+    /// Its band holds fewer than `merged_min_lines` lines.
+    FewLines,
+    /// The fitted single mode's half-power band spans fewer than `merged_min_cells`
+    /// resolution cells: the peak is the window's shape.
+    NarrowPeak,
+    /// The best-fitting pair has an overdamped (real) root: not two modes merged into one
+    /// peak.
+    Overdamped,
+    /// A fit failed (no finite optimum).
+    NoFit,
+}
+
+impl Decline {
+    /// The human wording.
+    pub fn text(&self) -> &'static str {
+        match self {
+            Decline::FewLines => "too few lines in its band",
+            Decline::NarrowPeak => "its peak spans fewer resolution cells than the test needs",
+            Decline::Overdamped => "the best-fitting pair has an overdamped root",
+            Decline::NoFit => "the fit found no finite optimum",
+        }
+    }
+}
+
 /// The two fits of a lone mode's spectrum and what they say.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct MergedPairFit {
@@ -374,11 +401,10 @@ where
 /// Fits a single mode and a merged pair to the first singular value of `s` within
 /// `c.merged_band_ratio` of `f_mode_hz` (and inside `band_hz`, which excludes the other
 /// identified modes), starting the single mode at damping `xi_mode`, every line weighing
-/// `line_degrees` (None: the spectrum's effective segments times the overlap's gain). None
-/// when the band holds
-/// fewer than `c.merged_min_lines` lines, when the single mode's half-power band spans fewer
-/// than `c.merged_min_cells` resolution cells, when the fitted pair has an overdamped root,
-/// or when a fit fails.
+/// `line_degrees` (None: the spectrum's effective segments times the overlap's gain). Declined
+/// ([`Decline`]) when the band holds fewer than `c.merged_min_lines` lines, when the single
+/// mode's half-power band spans fewer than `c.merged_min_cells` resolution cells, when the
+/// fitted pair has an overdamped root, or when a fit fails.
 pub fn fit_merged_pair(
     s: &SingularSpectrum,
     f_mode_hz: f64,
@@ -387,8 +413,8 @@ pub fn fit_merged_pair(
     stations: usize,
     line_degrees: Option<f64>,
     c: &DetectionCriteria,
-) -> Option<MergedPairFit> {
-    let s1 = s.values.first()?;
+) -> Result<MergedPairFit, Decline> {
+    let s1 = s.values.first().ok_or(Decline::FewLines)?;
     let lo = band_hz.0.max(f_mode_hz / c.merged_band_ratio);
     let hi = band_hz.1.min(f_mode_hz * c.merged_band_ratio);
     let step = s.padding.max(1);
@@ -416,7 +442,7 @@ pub fn fit_merged_pair(
     }
     let n = lines.p.len();
     if n < c.merged_min_lines {
-        return None;
+        return Err(Decline::FewLines);
     }
     let single = Single {
         lines: &lines,
@@ -440,12 +466,13 @@ pub fn fit_merged_pair(
     let (u0, nll0) = [xi_mode, 2.0 * xi_mode, 0.5 * xi_mode]
         .iter()
         .filter_map(|&xi| minimise(Single { ..single }, &start(xi), 0.5, 200))
-        .min_by(|a, b| a.1.total_cmp(&b.1))?;
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .ok_or(Decline::NoFit)?;
     let (single_hz, single_damping) = single.mode(&u0);
     // A peak narrower than a few resolution cells is the window's shape, not the mode's: the
     // spectrum cannot tell one mode from a merged pair there (a merged pair is broad).
     if 2.0 * single_damping * single_hz < c.merged_min_cells * s.resolution_hz {
-        return None;
+        return Err(Decline::NarrowPeak);
     }
     let ln = |(a, b): (f64, f64)| Bounded {
         lo: a.ln(),
@@ -498,10 +525,11 @@ pub fn fit_merged_pair(
         .iter()
         .take(PAIR_STARTS)
         .filter_map(|(_, u)| minimise(Pair { ..pair }, u, 0.3, 300))
-        .min_by(|a, b| a.1.total_cmp(&b.1))?;
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .ok_or(Decline::NoFit)?;
     let sys = pair.system(&u1);
     // A fitted pair with an overdamped (real) root is not two modes merged into one peak.
-    let poles = sys.poles()?;
+    let poles = sys.poles().ok_or(Decline::Overdamped)?;
     let statistic = (nll0 - nll1) - 1.5 * (n as f64).ln();
     let mac = (stations >= 2)
         .then(|| {
@@ -511,7 +539,7 @@ pub fn fit_merged_pair(
             ))
         })
         .flatten();
-    Some(MergedPairFit {
+    Ok(MergedPairFit {
         statistic,
         sys,
         single_hz,
@@ -774,13 +802,16 @@ mod tests {
         };
         let s = spectrum(truth, one_shape);
         let c = DetectionCriteria::default();
-        assert!(fit_merged_pair(&s, 8.0, 0.001, (1.0, 29.0), 2, None, &c).is_none());
+        assert_eq!(
+            fit_merged_pair(&s, 8.0, 0.001, (1.0, 29.0), 2, None, &c).err(),
+            Some(Decline::NarrowPeak)
+        );
         // The same spectrum is fitted once the resolution rule is lifted: it is that rule
         // which declines it.
         let lifted = DetectionCriteria {
             merged_min_cells: 0.0,
             ..DetectionCriteria::default()
         };
-        assert!(fit_merged_pair(&s, 8.0, 0.001, (1.0, 29.0), 2, None, &lifted).is_some());
+        assert!(fit_merged_pair(&s, 8.0, 0.001, (1.0, 29.0), 2, None, &lifted).is_ok());
     }
 }
