@@ -1397,33 +1397,9 @@ fn detect_on_modes(
                     100.0 * c.unfitted_ceiling_factor * c.natural_damping_ceiling
                 ),
             });
-            let p = c.probability(llr);
-            if p >= 0.5
-                && let Some(d) = drift_smear(modal, signals, &best, &usable, m, &mut evidence, c)
-            {
-                return d;
-            }
-            if p >= 0.5 {
-                return TmdDecision {
-                    present: true,
-                    probability: p,
-                    verdict: Verdict::TuningUnknown,
-                    reason: format!(
-                        "no identified pair makes a TMD; the mode at {:.2} Hz is damped at {:.1} %, \
-                         beyond natural modes and the ceiling without a fit: a merged pair, \
-                         whose spectrum the merged-pair test could not fit ({}), so the TMD's \
-                         frequency, mass and damping are not identified",
-                        m.frequency_hz,
-                        100.0 * lone_xi,
-                        unfit.map_or("", |d| d.text())
-                    ),
-                    log_likelihood_ratio: llr,
-                    ..TmdDecision::undecided(String::new(), evidence)
-                };
-            }
         }
+        let centre_hz = m.frequency_hz;
         if let Some(MergedTest { fit: f, llr: t }) = tested {
-            let centre_hz = m.frequency_hz;
             evidence.push(Evidence {
                 test: "merged-pair",
                 llr: t,
@@ -1449,64 +1425,85 @@ fn detect_on_modes(
                     }
                 ),
             });
-            let p = c.probability(llr);
-            if p >= 0.5
-                && let Some(d) = drift_smear(modal, signals, &best, &usable, m, &mut evidence, c)
-            {
-                return TmdDecision {
-                    merged_pair: merged,
-                    ..d
-                };
-            }
-            if p >= 0.5
-                && let Some(poles) = f.sys.poles()
-            {
-                // The intervals are drawn about the fitted pair's modes with the lone mode's
-                // spreads.
-                let pseudo = |f_hz: f64, xi: f64| Mode {
-                    frequency_hz: f_hz,
-                    damping_ratio: Some(xi),
-                    ..m.clone()
-                };
-                let (lo_m, hi_m) = (
-                    pseudo(poles.f_low_hz, poles.xi_low),
-                    pseudo(poles.f_high_hz, poles.xi_high),
-                );
-                let beyond = ceiling_llr.is_some_and(|x| x > 0.0);
-                let reason = if t > 0.0 {
-                    format!(
-                        "no identified pair makes a TMD; the spectrum about {centre_hz:.2} Hz fits a \
+        }
+        // The lone mode decides by the unfitted ceiling, or by its fit (either ceiling or
+        // its spectrum)…
+        let p = c.probability(llr);
+        let decides = p >= 0.5 && (unfitted_mac.is_some() || tested.is_some());
+        // …unless a pair beside it takes turns: then it is the drift's smear.
+        if decides && let Some(d) = drift_smear(modal, signals, &best, &usable, m, &mut evidence, c)
+        {
+            return TmdDecision {
+                merged_pair: merged,
+                ..d
+            };
+        }
+        if decides && unfitted_mac.is_some() {
+            return TmdDecision {
+                present: true,
+                probability: p,
+                verdict: Verdict::TuningUnknown,
+                reason: format!(
+                    "no identified pair makes a TMD; the mode at {centre_hz:.2} Hz is damped at \
+                     {:.1} %, beyond natural modes and the ceiling without a fit: a merged pair, \
+                     whose spectrum the merged-pair test could not fit ({}), so the TMD's \
+                     frequency, mass and damping are not identified",
+                    100.0 * lone_xi,
+                    unfit.map_or("", |d| d.text())
+                ),
+                log_likelihood_ratio: llr,
+                ..TmdDecision::undecided(String::new(), evidence)
+            };
+        }
+        if let Some(MergedTest { fit: f, llr: t }) = tested
+            && p >= 0.5
+            && let Some(poles) = f.sys.poles()
+        {
+            // The intervals are drawn about the fitted pair's modes with the lone mode's
+            // spreads.
+            let pseudo = |f_hz: f64, xi: f64| Mode {
+                frequency_hz: f_hz,
+                damping_ratio: Some(xi),
+                ..m.clone()
+            };
+            let (lo_m, hi_m) = (
+                pseudo(poles.f_low_hz, poles.xi_low),
+                pseudo(poles.f_high_hz, poles.xi_high),
+            );
+            let beyond = ceiling_llr.is_some_and(|x| x > 0.0);
+            let reason = if t > 0.0 {
+                format!(
+                    "no identified pair makes a TMD; the spectrum about {centre_hz:.2} Hz fits a \
                          pair {:.2} / {:.2} Hz (merged, or one branch unresolved){}, which",
-                        poles.f_low_hz,
-                        poles.f_high_hz,
-                        if beyond {
-                            format!(
-                                ", and the mode is damped at {:.1} %, beyond natural modes",
-                                100.0 * lone_xi
-                            )
-                        } else {
-                            String::new()
-                        }
-                    )
-                } else {
-                    format!(
-                        "no identified pair makes a TMD; the mode at {centre_hz:.2} Hz is damped at \
+                    poles.f_low_hz,
+                    poles.f_high_hz,
+                    if beyond {
+                        format!(
+                            ", and the mode is damped at {:.1} %, beyond natural modes",
+                            100.0 * lone_xi
+                        )
+                    } else {
+                        String::new()
+                    }
+                )
+            } else {
+                format!(
+                    "no identified pair makes a TMD; the mode at {centre_hz:.2} Hz is damped at \
                          {:.1} %, beyond natural modes, with one shape across its band: a merged \
                          pair; the pair fitted about it, {:.2} / {:.2} Hz (rough: one mode fits \
                          the spectrum as well),",
-                        100.0 * lone_xi,
-                        poles.f_low_hz,
-                        poles.f_high_hz
-                    )
-                };
-                return TmdDecision {
-                    pair_hz: Some((poles.f_low_hz, poles.f_high_hz)),
-                    mac: f.mac,
-                    merged_pair: merged,
-                    // The fit's f_s, not the prior's: the intervals invert blind.
-                    ..tmd_found(f.sys, (&lo_m, &hi_m), p, llr, reason, evidence, None, c)
-                };
-            }
+                    100.0 * lone_xi,
+                    poles.f_low_hz,
+                    poles.f_high_hz
+                )
+            };
+            return TmdDecision {
+                pair_hz: Some((poles.f_low_hz, poles.f_high_hz)),
+                mac: f.mac,
+                merged_pair: merged,
+                // The fit's f_s, not the prior's: the intervals invert blind.
+                ..tmd_found(f.sys, (&lo_m, &hi_m), p, llr, reason, evidence, None, c)
+            };
         }
         return TmdDecision {
             present: false,

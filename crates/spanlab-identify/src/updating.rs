@@ -455,17 +455,21 @@ impl TmdUpdate {
         // f_t / f_opt = f_t (1 + μ) / f_s rises with f_t and μ; ξ_t / ξ_opt rises with ξ_t
         // and falls with μ: their intervals from the estimates' (taken as independent).
         let (f, xi, mu) = (self.f_tmd_hz, self.tmd_damping_ratio, self.mass_ratio);
-        let q = |f_t: f64, mu: f64| f_t * (1.0 + mu) / self.f_structure_hz;
-        let d = |xi_t: f64, mu: f64| xi_t / den_hartog(mu).1;
+        let at = |f_tmd_hz: f64, tmd_damping_ratio: f64, mass_ratio: f64| TwoDof {
+            f_tmd_hz,
+            tmd_damping_ratio,
+            mass_ratio,
+            ..sys
+        };
         let tuning = Estimate {
             value: sys.tuning_ratio(),
-            lo: q(f.lo, mu.lo),
-            hi: q(f.hi, mu.hi),
+            lo: at(f.lo, xi.value, mu.lo).tuning_ratio(),
+            hi: at(f.hi, xi.value, mu.hi).tuning_ratio(),
         };
         let damping = Estimate {
             value: sys.damping_over_optimal(),
-            lo: d(xi.lo, mu.hi),
-            hi: d(xi.hi, mu.lo),
+            lo: at(f.value, xi.lo, mu.hi).damping_over_optimal(),
+            hi: at(f.value, xi.hi, mu.lo).damping_over_optimal(),
         };
         TmdDecision {
             present: true,
@@ -545,10 +549,9 @@ mod tests {
         // bare beam's f_s: its pair merges into one plateau, which a mode reading misses.
         let mut s = Scenario::default();
         let f_s = frozen_modes(&s, None, false).expect("eigen").frequencies_hz[0];
+        s.tmds[0].mass_kg = 2.78;
+        let mu = spanlab_model::validation::modal_mass_ratio(&s, &s.tmds[0]);
         let t = &mut s.tmds[0];
-        t.mass_kg = 2.78;
-        let mu = 2.78 * 2.0 / (7650.0 * 26e-4 * 5.83)
-            * (std::f64::consts::PI * 2.70 / 5.83).sin().powi(2);
         let (f_ratio, xi_opt) = den_hartog(mu);
         t.frequency_hz = Some(f_ratio * f_s);
         t.stiffness_n_per_m = None;
