@@ -265,9 +265,8 @@ pub struct F0Prior {
     pub tolerance: f64,
 }
 
-/// The decision's wording.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "kebab-case")]
+/// The decision's wording; serialised as its [`Verdict::key`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Verdict {
     /// No TMD acts on the record's modes.
     NoTmd,
@@ -301,6 +300,26 @@ impl Verdict {
             Verdict::TuningUnknown => "TMD present, tuning not identified",
             Verdict::Undecided => "undecided",
         }
+    }
+
+    /// The machine key: JSON's `verdict` and the record rows' column.
+    pub fn key(&self) -> &'static str {
+        match self {
+            Verdict::NoTmd => "no-tmd",
+            Verdict::WellTuned => "well-tuned",
+            Verdict::DetunedLow => "detuned-low",
+            Verdict::DetunedHigh => "detuned-high",
+            Verdict::OverDamped => "over-damped",
+            Verdict::UnderDamped => "under-damped",
+            Verdict::TuningUnknown => "tuning-unknown",
+            Verdict::Undecided => "undecided",
+        }
+    }
+}
+
+impl Serialize for Verdict {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.key())
     }
 }
 

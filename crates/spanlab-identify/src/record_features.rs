@@ -13,7 +13,7 @@ use spanlab_model::Labels;
 use spanlab_signal::{WelchConfig, welch};
 
 use crate::analysis::ChannelAnalysis;
-use crate::blind::{Estimate, F0Prior, TmdDecision, Verdict};
+use crate::blind::{Estimate, F0Prior, TmdDecision};
 
 /// The schema of the record-level table (in the Parquet metadata key `spanlab.schema`).
 pub const RECORD_SCHEMA: &str = "spanlab.record-features/5";
@@ -376,19 +376,6 @@ fn interval(e: &Option<Estimate>) -> [Cell; 2] {
     [Cell::Num(e.map(|e| e.lo)), Cell::Num(e.map(|e| e.hi))]
 }
 
-fn verdict_key(v: Verdict) -> &'static str {
-    match v {
-        Verdict::NoTmd => "no-tmd",
-        Verdict::WellTuned => "well-tuned",
-        Verdict::DetunedLow => "detuned-low",
-        Verdict::DetunedHigh => "detuned-high",
-        Verdict::OverDamped => "over-damped",
-        Verdict::UnderDamped => "under-damped",
-        Verdict::TuningUnknown => "tuning-unknown",
-        Verdict::Undecided => "undecided",
-    }
-}
-
 impl RecordFeatures {
     /// The cells of a row with nothing found: the table's columns and kinds.
     pub fn empty_cells() -> Vec<(String, Cell)> {
@@ -505,10 +492,7 @@ impl RecordFeatures {
         ));
         c.push(("tmd_probability".into(), Cell::Num(Some(d.probability))));
         c.push(("tmd_detected".into(), Cell::Flag(Some(d.present))));
-        c.push((
-            "verdict".into(),
-            Cell::Text(Some(verdict_key(d.verdict).into())),
-        ));
+        c.push(("verdict".into(), Cell::Text(Some(d.verdict.key().into()))));
         c.push((
             "free_decay_damping_ratio".into(),
             Cell::Num(self.free_decay_damping_ratio),
