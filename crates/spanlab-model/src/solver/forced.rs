@@ -89,13 +89,35 @@ impl Composite {
     /// x ← Φ^s x + Σⱼ Gⱼ uⱼ, `u` the nodes' inputs `[node][input]`.
     #[inline]
     fn apply(&self, x: &mut [f64], next: &mut [f64], u: &[f64]) {
-        let ns = x.len();
-        let m = u.len();
-        let p = m / self.nodes;
+        // The field sets' systems (one to three degrees of freedom: a bare mode, a mode and
+        // its TMD, two modes and a TMD; two forces; five nodes) with literal sizes, which the
+        // always-inlined body unrolls; the same sums in the same order as any other size.
+        match (x.len(), u.len(), self.nodes) {
+            (2, 10, 5) => self.apply_sized(2, 10, 5, x, next, u),
+            (4, 10, 5) => self.apply_sized(4, 10, 5, x, next, u),
+            (6, 10, 5) => self.apply_sized(6, 10, 5, x, next, u),
+            (ns, m, nodes) => self.apply_sized(ns, m, nodes, x, next, u),
+        }
+    }
+
+    /// [`Composite::apply`] for `ns` states, `m` inputs over `nodes` nodes.
+    #[inline(always)]
+    fn apply_sized(
+        &self,
+        ns: usize,
+        m: usize,
+        nodes: usize,
+        x: &mut [f64],
+        next: &mut [f64],
+        u: &[f64],
+    ) {
+        let (x, next, u) = (&mut x[..ns], &mut next[..ns], &u[..m]);
+        let (phi, g) = (&self.phi[..ns * ns], &self.g[..ns * m]);
+        let p = m / nodes;
         for i in 0..ns {
-            let row = &self.phi[i * ns..(i + 1) * ns];
+            let row = &phi[i * ns..(i + 1) * ns];
             let mut acc: f64 = row.iter().zip(x.iter()).map(|(r, v)| r * v).sum();
-            let g = &self.g[i * m..(i + 1) * m];
+            let g = &g[i * m..(i + 1) * m];
             if p == 2 {
                 // Two forces (the field sets' case), unrolled: node by node, the same sums.
                 for (gj, uj) in g.chunks_exact(2).zip(u.chunks_exact(2)) {
@@ -109,6 +131,32 @@ impl Composite {
             next[i] = acc;
         }
         x.copy_from_slice(next);
+    }
+}
+
+/// q̈ = M₀⁻¹B u − Σⱼ (M₀⁻¹K₀ qⱼ + M₀⁻¹C₀ q̇ⱼ) for `n` dofs and `p` inputs (`x` = [q, q̇]).
+/// Always inlined, so that a call with literal sizes is unrolled on sizes the compiler
+/// knows (the same sums in the same order).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn accelerations(
+    n: usize,
+    p: usize,
+    mb: &[f64],
+    mk: &[f64],
+    mc: &[f64],
+    x: &[f64],
+    u: &[f64],
+    out: &mut [f64],
+) {
+    let (mb, mk, mc, u) = (&mb[..n * p], &mk[..n * n], &mc[..n * n], &u[..p]);
+    let (q, qd) = (&x[..n], &x[n..2 * n]);
+    for (i, qdd) in out[..n].iter_mut().enumerate() {
+        let mut a: f64 = (0..p).map(|j| mb[i * p + j] * u[j]).sum();
+        for j in 0..n {
+            a -= mk[i * n + j] * q[j] + mc[i * n + j] * qd[j];
+        }
+        *qdd = a;
     }
 }
 
@@ -183,12 +231,12 @@ pub(crate) fn run(
         let row = k * n;
         traj.q[row..row + n].copy_from_slice(&x[..n]);
         traj.qd[row..row + n].copy_from_slice(&x[n..]);
-        for i in 0..n {
-            let mut a: f64 = (0..p).map(|j| mb[i * p + j] * u[j]).sum();
-            for j in 0..n {
-                a -= mk[i * n + j] * x[j] + mc[i * n + j] * x[n + j];
-            }
-            traj.qdd[row + i] = a;
+        let out = &mut traj.qdd[row..row + n];
+        match (n, p) {
+            (1, 2) => accelerations(1, 2, &mb, &mk, &mc, x, u, out),
+            (2, 2) => accelerations(2, 2, &mb, &mk, &mc, x, u, out),
+            (3, 2) => accelerations(3, 2, &mb, &mk, &mc, x, u, out),
+            _ => accelerations(n, p, &mb, &mk, &mc, x, u, out),
         }
     };
     // The start's sample (after any blow at t = 0).
