@@ -90,12 +90,15 @@ impl Composite {
     #[inline]
     fn apply(&self, x: &mut [f64], next: &mut [f64], u: &[f64]) {
         // The field sets' systems (one to three degrees of freedom: a bare mode, a mode and
-        // its TMD, two modes and a TMD; two forces; five nodes) with literal sizes, which the
-        // always-inlined body unrolls; the same sums in the same order as any other size.
+        // its TMD, two modes and a TMD; two forces; the oversampled input's nodes) with
+        // constant sizes, which the always-inlined body unrolls; the same sums in the same
+        // order as any other size.
+        const NODES: usize = crate::excitation::INPUT_OVERSAMPLING + 1;
+        const M: usize = 2 * NODES;
         match (x.len(), u.len(), self.nodes) {
-            (2, 10, 5) => self.apply_sized(2, 10, 5, x, next, u),
-            (4, 10, 5) => self.apply_sized(4, 10, 5, x, next, u),
-            (6, 10, 5) => self.apply_sized(6, 10, 5, x, next, u),
+            (2, M, NODES) => self.apply_sized(2, M, NODES, x, next, u),
+            (4, M, NODES) => self.apply_sized(4, M, NODES, x, next, u),
+            (6, M, NODES) => self.apply_sized(6, M, NODES, x, next, u),
             (ns, m, nodes) => self.apply_sized(ns, m, nodes, x, next, u),
         }
     }
