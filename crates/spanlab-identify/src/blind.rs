@@ -20,7 +20,11 @@
 //! The structural damping ξ_s the inversion needs is searched over
 //! `structure_damping_range` (a heavy TMD's pair swaps its roles within a few tenths of a
 //! percent of it): the inversion kept is the one whose `design` and `spectrum` terms, with a
-//! log-normal prior about the other modes' median damping, are best.
+//! log-normal prior about the other modes' median damping, are best. Where a trial's pole
+//! dampings admit no physical system (a heavy, lightly damped TMD's free decay), the
+//! modes' shares of the structure's motion, read from the energy of the two peaks, place
+//! f_s instead ([`crate::two_dof::structure_frequency_from_shares`]), and how that system's
+//! modal dampings agree with the pair's joins as `pole-damping`.
 //!
 //! With a prior on f_s (`--f0-hz`), a pair must straddle it, f_s is the prior's, and the
 //! PSD split test scored against it joins as its clamped log-odds (`psd-split`), unless
@@ -51,7 +55,10 @@ use spanlab_modal::{Excitation, ModalResult, Mode, SingularSpectrum, mac};
 use crate::detect::{invert_split, logistic};
 use crate::drift::{StructureSignals, pair_drift};
 use crate::merged_pair::{Decline, MergedPairFit, fit_merged_pair};
-use crate::two_dof::{PairPoles, TwoDof, den_hartog, invert_pair, structure_accelerance};
+use crate::two_dof::{
+    PairPoles, TwoDof, den_hartog, invert_pair, structure_accelerance,
+    structure_frequency_from_shares,
+};
 
 /// Every threshold and scale of the blind detector, in one place.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -121,6 +128,11 @@ pub struct DetectionCriteria {
     pub max_pair_level_ratio: f64,
     /// Structural damping searched by the inversion (the pair's own modes cannot tell it).
     pub structure_damping_range: (f64, f64),
+    /// Spread (natural-log units) of an identified mode's damping ratio about the two-DOF
+    /// model's, for the inversion from the modes' shares of the structure's motion, whose
+    /// system does not reproduce the pair's dampings by construction (the damped inversion
+    /// does): each of the two modes' log-ratios costs a Gaussian of this width.
+    pub share_damping_sigma: f64,
     /// Width (natural-log units) of the prior on the structural damping about the other
     /// modes' median damping, when the record has other modes.
     pub structure_damping_sigma: f64,
@@ -223,6 +235,7 @@ impl Default for DetectionCriteria {
             spectrum_range: 30.0,
             max_pair_level_ratio: 20.0,
             structure_damping_range: (0.002, 0.02),
+            share_damping_sigma: 0.35,
             structure_damping_sigma: std::f64::consts::LN_2,
             // Fitted by `spanlab detection-set datasets/tmd-detection.toml --calibrate` on
             // the development draw (seed 1, 2000 records).
@@ -532,6 +545,66 @@ fn amplitude_at(spectrum: &SingularSpectrum, f_hz: f64) -> Option<f64> {
         .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v))))
 }
 
+/// The share p₋ of the structure's motion that the pair's lower mode carries (its residue
+/// under a force on the structure, p₋ + p₊ = 1; see
+/// [`structure_frequency_from_shares`]), from the energy each of the two peaks holds in the
+/// record's first singular value: the lines from each peak out to the pair's geometric
+/// mean frequency on one side and as far on the other. Under a broadband force a mode's
+/// acceleration energy is E ∝ p² ω / ξ; in a free decay (the whole-record spectrum from a
+/// second before the blow) it is the impulse response's, E ∝ p² ω² (1 − e^(−2ξωT)) / (ξω)
+/// over the T seconds after the blow, which tends to the same for a decay that dies out.
+/// Both modes share the structure's shape, so where the force and the stations are does
+/// not change the ratio. None when a band holds no line or the dampings are not positive.
+fn lower_mode_share(modal: &ModalResult, poles: &PairPoles) -> Option<f64> {
+    let (sp, decay_s) = match (modal.excitation, modal.decay_spectrum.as_ref()) {
+        (Excitation::FreeDecay, Some(d)) => (d, Some(1.0 / d.resolution_hz - 1.0)),
+        _ => (&modal.spectrum, None),
+    };
+    let s1 = sp.values.first()?;
+    let (f1, f2) = (poles.f_low_hz, poles.f_high_hz);
+    let mid = (f1 * f2).sqrt();
+    let energy = |lo: f64, hi: f64| {
+        let e: f64 = sp
+            .freqs_hz
+            .iter()
+            .zip(s1)
+            .filter(|(f, _)| **f >= lo && **f < hi)
+            .map(|(_, v)| *v)
+            .sum();
+        (e > 0.0).then_some(e)
+    };
+    let e1 = energy(f1 - (mid - f1), mid)?;
+    let e2 = energy(mid, f2 + (f2 - mid))?;
+    let squared_share = |e: f64, f_hz: f64, xi: f64| {
+        let w = 2.0 * std::f64::consts::PI * f_hz;
+        match decay_s {
+            Some(t) if t > 0.0 => e * xi * w / (w * w * -(-2.0 * xi * w * t).exp_m1()),
+            _ => e * xi / w,
+        }
+    };
+    if !(poles.xi_low > 0.0 && poles.xi_high > 0.0) {
+        return None;
+    }
+    let a1 = squared_share(e1, f1, poles.xi_low).sqrt();
+    let a2 = squared_share(e2, f2, poles.xi_high).sqrt();
+    let share = a1 / (a1 + a2);
+    share.is_finite().then_some(share)
+}
+
+/// How the damping ratios of `sys`'s two modes agree with the pair's identified ones: the
+/// sum of −½ (ln(ξ_model / ξ_identified) / `share_damping_sigma`)² over the two modes (0 for
+/// a system from the damped inversion, which reproduces them). None when `sys` has an
+/// overdamped mode.
+fn pole_damping_llr(sys: &TwoDof, poles: &PairPoles, c: &DetectionCriteria) -> Option<f64> {
+    let m = sys.poles()?;
+    Some(
+        [(m.xi_low, poles.xi_low), (m.xi_high, poles.xi_high)]
+            .iter()
+            .map(|(a, b)| -0.5 * ((a / b).ln() / c.share_damping_sigma).powi(2))
+            .sum(),
+    )
+}
+
 /// With a prior, f_s is the prior's and the undamped invariants give f_t and μ
 /// (f₋f₊ = f_s f_t, f₋² + f₊² = f_s² + (1+μ) f_t²); the sum of the decay rates (c₃) gives ξ_t.
 fn invert_with_prior(p: &PairPoles, f0_hz: f64, xi_s: f64) -> Option<TwoDof> {
@@ -681,32 +754,56 @@ fn candidate(
     // `structure_damping_sigma` about the other modes' median damping when there are
     // other modes. The undamped inversion is the last resort.
     let hint = structure_damping(modes, (i, j), c);
-    let invert = |xs: f64| match prior {
-        Some(p) => invert_with_prior(&poles, p.f0_hz, xs),
-        None => invert_pair(&poles, xs),
+    // Blind, where a trial's pole dampings admit no physical system (a heavy, lightly
+    // damped TMD's free decay: dampings of a few tenths of a percent, too noisy to place
+    // f_s through c₁), the modes' shares of the structure's motion place it instead
+    // ([`lower_mode_share`], [`structure_frequency_from_shares`]; then the undamped
+    // invariants, and ξ_t from the decay rates' sum). That system does not reproduce the
+    // pair's dampings, so their mismatch ([`pole_damping_llr`]) joins its fit and, for the
+    // system kept, the evidence. On the development draw (seed 1, 2–3 stations) it found 12
+    // more TMDs (8 as-built) and called 3 more bare spans TMDs. Tried instead as a second
+    // inversion at every trial, the better of the two standing for it: 11 more as-built
+    // TMDs found, 18 more bare spans called TMDs, so not that way.
+    let share_f_s = match prior {
+        None => lower_mode_share(modal, &poles)
+            .and_then(|p| structure_frequency_from_shares(poles.f_low_hz, poles.f_high_hz, p)),
+        Some(_) => None,
     };
-    let fit = |sys: &TwoDof| {
+    // A trial's system and, for one placed by the shares, its pole-damping term.
+    let invert = |xs: f64| -> Option<(TwoDof, Option<f64>)> {
+        match prior {
+            Some(p) => invert_with_prior(&poles, p.f0_hz, xs).map(|s| (s, None)),
+            None => invert_pair(&poles, xs).map(|s| (s, None)).or_else(|| {
+                let s = invert_with_prior(&poles, share_f_s?, xs)?;
+                Some((s, Some(pole_damping_llr(&s, &poles, c)?)))
+            }),
+        }
+    };
+    let fit = |sys: &TwoDof, poles_llr: Option<f64>| {
         let spectrum = spectrum_llr(modal, &poles, sys, c).map_or(0.0, |t| t.0);
         let prior_llr = hint.map_or(0.0, |h| {
             -0.5 * ((sys.structure_damping_ratio / h).ln() / c.structure_damping_sigma).powi(2)
         });
-        c.design_llr(sys).0 + spectrum + prior_llr
+        c.design_llr(sys).0 + spectrum + prior_llr + poles_llr.unwrap_or(0.0)
     };
     let trials = structure_damping_trials(hint, c);
-    let fits: Vec<(f64, TwoDof)> = trials
+    let fits: Vec<(f64, TwoDof, Option<f64>)> = trials
         .iter()
         .filter_map(|&xs| invert(xs))
-        .map(|sys| (fit(&sys), sys))
+        .map(|(sys, poles_llr)| (fit(&sys, poles_llr), sys, poles_llr))
         .collect();
     let best = fits.iter().max_by(|a, b| a.0.total_cmp(&b.0));
     // What the search costs: the log of the mean of the fits' likelihoods over the trials
     // relative to the best (0 when every trial fits as well; −ln(trials) when one does).
-    let occam = best.map_or(0.0, |(top, _)| {
-        (fits.iter().map(|(f, _)| (f - top).exp()).sum::<f64>() / trials.len() as f64).ln()
+    let occam = best.map_or(0.0, |(top, ..)| {
+        (fits.iter().map(|(f, ..)| (f - top).exp()).sum::<f64>() / trials.len() as f64).ln()
     });
-    let (sys, searched) = match best {
-        Some((_, sys)) => (*sys, true),
-        None => (invert(0.0)?, false),
+    let (sys, poles_llr, searched) = match best {
+        Some((_, sys, poles_llr)) => (*sys, *poles_llr, true),
+        None => match prior {
+            Some(p) => (invert_with_prior(&poles, p.f0_hz, 0.0)?, None, false),
+            None => (invert_pair(&poles, 0.0)?, None, false),
+        },
     };
     let mut evidence = Vec::new();
     if searched {
@@ -714,12 +811,14 @@ fn candidate(
             test: "structure-damping",
             llr: occam,
             says: format!(
-                "ξ_s {:.2} % fits best of {} trials over {:.1}–{:.1} % ({} invert){}",
+                "ξ_s {:.2} % fits best of {} trials over {:.1}–{:.1} % ({} invert, {} of them \
+                 placed by the modes' shares){}",
                 100.0 * sys.structure_damping_ratio,
                 trials.len(),
                 100.0 * c.structure_damping_range.0,
                 100.0 * c.structure_damping_range.1,
                 fits.len(),
+                fits.iter().filter(|f| f.2.is_some()).count(),
                 hint.map_or(String::new(), |h| format!(
                     "; the other modes' median {:.2} %",
                     100.0 * h
@@ -766,6 +865,22 @@ fn candidate(
         ),
     });
     let mut llr = shape + design + damping + occam;
+    if let (Some(t), Some(m)) = (poles_llr, sys.poles()) {
+        evidence.push(Evidence {
+            test: "pole-damping",
+            llr: t,
+            says: format!(
+                "f_s placed by the modes' shares of the structure's motion ({:.2} Hz); its \
+                 modes' dampings {:.2} % and {:.2} % against the pair's {:.2} % and {:.2} %",
+                sys.f_structure_hz,
+                100.0 * m.xi_low,
+                100.0 * m.xi_high,
+                100.0 * poles.xi_low,
+                100.0 * poles.xi_high
+            ),
+        });
+        llr += t;
+    }
     if let Some((t, says)) = spectrum_llr(modal, &poles, &sys, c) {
         evidence.push(Evidence {
             test: "spectrum",
