@@ -436,6 +436,8 @@ struct Candidate {
     low: usize,
     high: usize,
     mac: Option<f64>,
+    /// How the inversion kept placed f_s.
+    placement: Placement,
     evidence: Vec<Evidence>,
 }
 
@@ -545,50 +547,88 @@ fn amplitude_at(spectrum: &SingularSpectrum, f_hz: f64) -> Option<f64> {
         .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v))))
 }
 
-/// The share p₋ of the structure's motion that the pair's lower mode carries (its residue
-/// under a force on the structure, p₋ + p₊ = 1; see
-/// [`structure_frequency_from_shares`]), from the energy each of the two peaks holds in the
-/// record's first singular value: the lines from each peak out to the pair's geometric
-/// mean frequency on one side and as far on the other. Under a broadband force a mode's
-/// acceleration energy is E ∝ p² ω / ξ; in a free decay (the whole-record spectrum from a
-/// second before the blow) it is the impulse response's, E ∝ p² ω² (1 − e^(−2ξωT)) / (ξω)
-/// over the T seconds after the blow, which tends to the same for a decay that dies out.
-/// Both modes share the structure's shape, so where the force and the stations are does
-/// not change the ratio. None when a band holds no line or the dampings are not positive.
-fn lower_mode_share(modal: &ModalResult, poles: &PairPoles) -> Option<f64> {
-    let (sp, decay_s) = match (modal.excitation, modal.decay_spectrum.as_ref()) {
-        (Excitation::FreeDecay, Some(d)) => (d, Some(1.0 / d.resolution_hz - 1.0)),
-        _ => (&modal.spectrum, None),
-    };
-    let s1 = sp.values.first()?;
-    let (f1, f2) = (poles.f_low_hz, poles.f_high_hz);
-    let mid = (f1 * f2).sqrt();
-    let energy = |lo: f64, hi: f64| {
-        let e: f64 = sp
-            .freqs_hz
-            .iter()
-            .zip(s1)
-            .filter(|(f, _)| **f >= lo && **f < hi)
-            .map(|(_, v)| *v)
-            .sum();
-        (e > 0.0).then_some(e)
-    };
-    let e1 = energy(f1 - (mid - f1), mid)?;
-    let e2 = energy(mid, f2 + (f2 - mid))?;
-    let squared_share = |e: f64, f_hz: f64, xi: f64| {
-        let w = 2.0 * std::f64::consts::PI * f_hz;
-        match decay_s {
-            Some(t) if t > 0.0 => e * xi * w / (w * w * -(-2.0 * xi * w * t).exp_m1()),
-            _ => e * xi / w,
-        }
-    };
-    if !(poles.xi_low > 0.0 && poles.xi_high > 0.0) {
-        return None;
+/// The energy each of a pair's two peaks holds in the record's first singular value, from
+/// which the modes' shares of the structure's motion follow ([`PeakEnergies::lower_share`]).
+#[derive(Debug, Clone, Copy)]
+struct PeakEnergies {
+    /// The lower peak's: s₁ summed over the lines from it out to the pair's geometric mean
+    /// frequency on one side and as far on the other (arbitrary units, as `high`).
+    low: f64,
+    /// The upper peak's, likewise.
+    high: f64,
+    /// For a free decay (the whole-record spectrum from a second before the blow), the
+    /// seconds after the blow; None for a stationary record.
+    decay_s: Option<f64>,
+}
+
+impl PeakEnergies {
+    /// The pair's peak energies in `modal`'s spectrum: a free decay's whole-record DFT, else
+    /// the Welch average. None when a band holds no line.
+    fn of(modal: &ModalResult, poles: &PairPoles) -> Option<Self> {
+        let (sp, decay_s) = match (modal.excitation, modal.decay_spectrum.as_ref()) {
+            (Excitation::FreeDecay, Some(d)) => (d, Some(1.0 / d.resolution_hz - 1.0)),
+            _ => (&modal.spectrum, None),
+        };
+        let s1 = sp.values.first()?;
+        let (f1, f2) = (poles.f_low_hz, poles.f_high_hz);
+        let mid = (f1 * f2).sqrt();
+        let energy = |lo: f64, hi: f64| {
+            let e: f64 = sp
+                .freqs_hz
+                .iter()
+                .zip(s1)
+                .filter(|(f, _)| **f >= lo && **f < hi)
+                .map(|(_, v)| *v)
+                .sum();
+            (e > 0.0).then_some(e)
+        };
+        Some(Self {
+            low: energy(f1 - (mid - f1), mid)?,
+            high: energy(mid, f2 + (f2 - mid))?,
+            decay_s,
+        })
     }
-    let a1 = squared_share(e1, f1, poles.xi_low).sqrt();
-    let a2 = squared_share(e2, f2, poles.xi_high).sqrt();
-    let share = a1 / (a1 + a2);
-    share.is_finite().then_some(share)
+
+    /// The share p₋ of the structure's motion that the lower of the modes `poles` carries
+    /// (its residue under a force on the structure, p₋ + p₊ = 1; see
+    /// [`structure_frequency_from_shares`]). Under a broadband force a mode's acceleration
+    /// energy is E ∝ p² ω / ξ; in a free decay it is the impulse response's,
+    /// E ∝ p² ω² (1 − e^(−2ξωT)) / (ξω) over the T seconds after the blow, which tends to the
+    /// same for a decay that dies out. Both modes carry the structure's shape, so where the
+    /// force and the stations are does not change the ratio. None unless both dampings are
+    /// positive.
+    fn lower_share(&self, poles: &PairPoles) -> Option<f64> {
+        if !(poles.xi_low > 0.0 && poles.xi_high > 0.0) {
+            return None;
+        }
+        let amplitude = |e: f64, f_hz: f64, xi: f64| {
+            let w = 2.0 * std::f64::consts::PI * f_hz;
+            match self.decay_s {
+                Some(t) if t > 0.0 => e * xi * w / (w * w * -(-2.0 * xi * w * t).exp_m1()),
+                _ => e * xi / w,
+            }
+            .sqrt()
+        };
+        let a1 = amplitude(self.low, poles.f_low_hz, poles.xi_low);
+        let a2 = amplitude(self.high, poles.f_high_hz, poles.xi_high);
+        let share = a1 / (a1 + a2);
+        share.is_finite().then_some(share)
+    }
+
+    /// The structure's frequency f_s the shares place ([`structure_frequency_from_shares`]).
+    fn structure_frequency_hz(&self, poles: &PairPoles) -> Option<f64> {
+        structure_frequency_from_shares(poles.f_low_hz, poles.f_high_hz, self.lower_share(poles)?)
+    }
+}
+
+/// How an inversion placed the bare structure's frequency f_s: by the four pole numbers
+/// (the damped inversion), by the prior, or by the modes' shares of the structure's motion.
+/// The intervals' draws place it the same way.
+#[derive(Debug, Clone, Copy)]
+enum Placement {
+    Poles,
+    Prior(F0Prior),
+    Shares(PeakEnergies),
 }
 
 /// How the damping ratios of `sys`'s two modes agree with the pair's identified ones: the
@@ -757,18 +797,18 @@ fn candidate(
     // Blind, where a trial's pole dampings admit no physical system (a heavy, lightly
     // damped TMD's free decay: dampings of a few tenths of a percent, too noisy to place
     // f_s through c₁), the modes' shares of the structure's motion place it instead
-    // ([`lower_mode_share`], [`structure_frequency_from_shares`]; then the undamped
+    // ([`PeakEnergies`], [`structure_frequency_from_shares`]; then the undamped
     // invariants, and ξ_t from the decay rates' sum). That system does not reproduce the
     // pair's dampings, so their mismatch ([`pole_damping_llr`]) joins its fit and, for the
     // system kept, the evidence. On the development draw (seed 1, 2–3 stations) it found 12
     // more TMDs (8 as-built) and called 3 more bare spans TMDs. Tried instead as a second
     // inversion at every trial, the better of the two standing for it: 11 more as-built
     // TMDs found, 18 more bare spans called TMDs, so not that way.
-    let share_f_s = match prior {
-        None => lower_mode_share(modal, &poles)
-            .and_then(|p| structure_frequency_from_shares(poles.f_low_hz, poles.f_high_hz, p)),
+    let energies = match prior {
+        None => PeakEnergies::of(modal, &poles),
         Some(_) => None,
     };
+    let share_f_s = energies.and_then(|e| e.structure_frequency_hz(&poles));
     // A trial's system and, for one placed by the shares, its pole-damping term.
     let invert = |xs: f64| -> Option<(TwoDof, Option<f64>)> {
         match prior {
@@ -908,12 +948,18 @@ fn candidate(
             ),
         });
     }
+    let placement = match (prior, poles_llr, energies) {
+        (Some(p), ..) => Placement::Prior(p),
+        (None, Some(_), Some(e)) => Placement::Shares(e),
+        _ => Placement::Poles,
+    };
     Some(Candidate {
         llr,
         sys,
         low: i,
         high: j,
         mac,
+        placement,
         evidence,
     })
 }
@@ -929,7 +975,7 @@ fn intervals(
     a: &Mode,
     b: &Mode,
     xi_s: f64,
-    prior: Option<F0Prior>,
+    placement: Placement,
     c: &DetectionCriteria,
 ) -> [(f64, f64); 6] {
     let mut rng = ChaCha8Rng::seed_from_u64(0x7d3d);
@@ -954,13 +1000,17 @@ fn intervals(
             f_high_hz: f1.max(f2),
             xi_high: if f1 <= f2 { x2 } else { x1 },
         };
-        // The same inversion as the point estimate's; with a prior, f_s drawn from it.
-        let inverted = match prior {
-            Some(pr) => {
+        // The same inversion as the point estimate's; with a prior, f_s drawn from it; by the
+        // shares, from the drawn dampings and the peaks' energies (held fixed).
+        let inverted = match placement {
+            Placement::Prior(pr) => {
                 let f0 = pr.f0_hz * (1.0 + pr.tolerance * std_norm.sample(&mut rng));
                 invert_with_prior(&p, f0, xs)
             }
-            None => invert_pair(&p, xs),
+            Placement::Poles => invert_pair(&p, xs),
+            Placement::Shares(e) => e
+                .structure_frequency_hz(&p)
+                .and_then(|f| invert_with_prior(&p, f, xs)),
         };
         if let Some(s) = inverted {
             for (col, v) in cols.iter_mut().zip([
@@ -1636,7 +1686,16 @@ fn detect_on_modes(
                 mac: f.mac,
                 merged_pair: merged,
                 // The fit's f_s, not the prior's: the intervals invert blind.
-                ..tmd_found(f.sys, (&lo_m, &hi_m), p, llr, reason, evidence, None, c)
+                ..tmd_found(
+                    f.sys,
+                    (&lo_m, &hi_m),
+                    p,
+                    llr,
+                    reason,
+                    evidence,
+                    Placement::Poles,
+                    c,
+                )
             };
         }
         return TmdDecision {
@@ -1714,7 +1773,16 @@ fn detect_on_modes(
         pair_hz,
         mac: b.mac,
         merged_pair: merged,
-        ..tmd_found(b.sys, (lo_m, hi_m), p, b.llr, reason, evidence, prior, c)
+        ..tmd_found(
+            b.sys,
+            (lo_m, hi_m),
+            p,
+            b.llr,
+            reason,
+            evidence,
+            b.placement,
+            c,
+        )
     }
 }
 
@@ -1747,10 +1815,10 @@ fn tmd_found(
     llr: f64,
     reason: String,
     evidence: Vec<Evidence>,
-    prior: Option<F0Prior>,
+    placement: Placement,
     c: &DetectionCriteria,
 ) -> TmdDecision {
-    let iv = intervals(lo_m, hi_m, s.structure_damping_ratio, prior, c);
+    let iv = intervals(lo_m, hi_m, s.structure_damping_ratio, placement, c);
     let q = s.tuning_ratio();
     let d = s.damping_over_optimal();
     let verdict = verdict_of(&s, c);
