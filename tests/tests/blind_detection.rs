@@ -596,3 +596,62 @@ fn a_bad_spec_names_its_file_and_field() {
         "{e}"
     );
 }
+
+/// f_s was placed by the modes' shares of the structure's motion (the pair's dampings
+/// admitted no physical system).
+fn placed_by_shares(o: &&Outcome) -> bool {
+    o.evidence.iter().any(|e| e.test == "pole-damping")
+}
+
+#[test]
+fn heavy_lightly_damped_tmds_on_hammer_tests_are_placed_by_their_modes_shares() {
+    // Hammer tests (10-30 s) of the development set's structures, 2-3 stations: 16 with the
+    // paper's as-built TMD (μ 0.24 at 1.076 f_s, damped at 0.75 %), 16 bare. Seed 16: not a
+    // draw anything was tuned on. A free decay's light pair dampings (0.1-0.6 %) do not pin
+    // μ in the damped inversion; the shares do.
+    let mut spec = development_spec(16);
+    let r = &mut spec.ranges;
+    r.excitation_weights = [0.0, 1.0, 0.0];
+    r.stations = vec![2, 3];
+    r.as_built_fraction = 1.0;
+    r.tmd_fraction = 1.0;
+    let cfg = WorkspaceConfig::default();
+    let tmds = spec.evaluate(&cfg, 16).expect("draw");
+    spec.ranges.tmd_fraction = 0.0;
+    let bare = spec.evaluate(&cfg, 16).expect("draw");
+    let hits = tmds.iter().filter(found).count();
+    let by_shares: Vec<&Outcome> = tmds.iter().filter(found).filter(placed_by_shares).collect();
+    let false_alarms = bare.iter().filter(found).count();
+    eprintln!(
+        "{hits} of 16 as-built TMDs on hammer tests found ({} placed by the shares); {false_alarms} \
+         of 16 bare spans called TMDs",
+        by_shares.len()
+    );
+    let mut f_t_errors = Vec::new();
+    for o in &by_shares {
+        let t = o.truth.expect("truth");
+        let (f_t, mu) = (o.f_tmd_hz.expect("f_t"), o.mass_ratio.expect("μ"));
+        eprintln!(
+            "  {}: f_t {f_t:.3} Hz against {:.3}, μ {mu:.3} against {}",
+            o.id, t.f_tmd_hz, t.mass_ratio
+        );
+        // Measured: f_t within 0.5-9.3 %, μ within 2-18 %.
+        assert!((f_t / t.f_tmd_hz - 1.0).abs() < 0.12, "{}: f_t {f_t}", o.id);
+        assert!((mu / t.mass_ratio - 1.0).abs() < 0.25, "{}: μ {mu}", o.id);
+        f_t_errors.push((f_t / t.f_tmd_hz - 1.0).abs());
+    }
+    f_t_errors.sort_by(f64::total_cmp);
+    // Measured: 14 found, 5 placed by the shares (median f_t error 1.0 %), 1 false alarm. The
+    // damped inversion alone (before the shares) found 12 and called the same bare span.
+    assert!(hits >= 13, "{hits} of 16 found");
+    assert!(
+        by_shares.len() >= 4,
+        "{} placed by the shares",
+        by_shares.len()
+    );
+    assert!(f_t_errors[f_t_errors.len() / 2] < 0.03, "{f_t_errors:?}");
+    assert!(
+        false_alarms <= 1,
+        "{false_alarms} of 16 bare spans called TMDs"
+    );
+}
