@@ -1854,6 +1854,56 @@ mod tests {
     use spanlab_modal::C64;
     use std::f64::consts::PI;
 
+    #[test]
+    fn the_peaks_energies_give_the_modes_shares_and_f_s() {
+        // The paper's as-built TMD (μ 0.24 at 1.076 f_s, 0.75 %) on a 5 Hz span damped at
+        // 0.5 %: the structure's exact accelerance |A|² under a white force, summed over the
+        // bands PeakEnergies uses, must give the share of the undamped closed form,
+        // p₋ = 1/(1 + μ a₋²), a₋ = f_t²/(f_t² − f₋²), and with it f_s.
+        let sys = TwoDof {
+            f_structure_hz: 5.0,
+            structure_damping_ratio: 0.005,
+            f_tmd_hz: 1.076 * 5.0,
+            tmd_damping_ratio: 0.0075,
+            mass_ratio: 0.24,
+        };
+        let poles = sys.poles().expect("underdamped");
+        let (f1, f2) = (poles.f_low_hz, poles.f_high_hz);
+        let mid = (f1 * f2).sqrt();
+        let df = 1e-4;
+        let band = |lo: f64, hi: f64| -> f64 {
+            let n = ((hi - lo) / df) as usize;
+            (0..n)
+                .map(|k| structure_accelerance(&sys, lo + (k as f64 + 0.5) * df).powi(2))
+                .sum()
+        };
+        let e = PeakEnergies {
+            low: band(f1 - (mid - f1), mid),
+            high: band(mid, f2 + (f2 - mid)),
+            decay_s: None,
+        };
+        let ft2 = sys.f_tmd_hz * sys.f_tmd_hz;
+        let a = ft2 / (ft2 - f1 * f1);
+        let truth = 1.0 / (1.0 + sys.mass_ratio * a * a);
+        let share = e.lower_share(&poles).expect("a share");
+        assert!(
+            (share / truth - 1.0).abs() < 0.03,
+            "share {share} vs {truth}"
+        );
+        let f_s = e.structure_frequency_hz(&poles).expect("f_s");
+        assert!((f_s / sys.f_structure_hz - 1.0).abs() < 0.01, "f_s {f_s}");
+        // The bands' truncation and the other mode's skirt are what the 3 % allows; without
+        // the damping weighting (E ∝ p² ω/ξ) the share would be off by far more.
+        let unweighted = {
+            let (x1, x2) = ((e.low / f1).sqrt(), (e.high / f2).sqrt());
+            x1 / (x1 + x2)
+        };
+        assert!(
+            (unweighted / truth - 1.0).abs() > 0.1,
+            "{unweighted} vs {truth}"
+        );
+    }
+
     /// A two-station spectrum whose s₁ is `power` and s₂ a flat floor 60 dB under its peak.
     fn spectrum(freqs_hz: Vec<f64>, power: Vec<f64>) -> SingularSpectrum {
         let peak = power.iter().cloned().fold(0.0, f64::max);
