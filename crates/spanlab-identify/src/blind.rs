@@ -361,10 +361,10 @@ impl Serialize for Estimate {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Evidence {
     /// One of [`crate::EVIDENCE_TESTS`]: `shape`, `design`, `damping`, `spectrum`,
-    /// `trough`, `structure-damping`, `pole-damping`, `prior`, `psd-split`, `single-mode`, `damping-ceiling`,
-    /// `merged-pair` or `modes`; or `drift`, which adds nothing (its log-likelihood ratio is
-    /// 0: a pair that drifts leaves the record undecided), so it has no column; or
-    /// `model-updating`, the only test of `analyze --trace`'s decision
+    /// `trough`, `structure-damping`, `pole-damping`, `prior`, `psd-split`, `single-mode`,
+    /// `damping-ceiling`, `merged-pair` or `modes`; or `drift`, which adds nothing (its
+    /// log-likelihood ratio is 0: a pair that drifts leaves the record undecided), so it has
+    /// no column; or `model-updating`, the only test of `analyze --trace`'s decision
     /// ([`crate::updating`]), which has no column either (record rows describe the blind
     /// decision).
     pub test: &'static str,
