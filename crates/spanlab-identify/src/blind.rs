@@ -801,9 +801,9 @@ fn candidate(
     // invariants, and ξ_t from the decay rates' sum). That system does not reproduce the
     // pair's dampings, so their mismatch ([`pole_damping_llr`]) joins its fit and, for the
     // system kept, the evidence. On the development draw (seed 1, 2–3 stations) it found 12
-    // more TMDs (8 as-built) and called 3 more bare spans TMDs. Tried instead as a second
+    // more TMDs (8 as-built) and called 1 more bare span a TMD. Tried instead as a second
     // inversion at every trial, the better of the two standing for it: 11 more as-built
-    // TMDs found, 18 more bare spans called TMDs, so not that way.
+    // TMDs found, 15 more bare spans called TMDs, so not that way.
     let energies = match prior {
         None => PeakEnergies::of(modal, &poles),
         Some(_) => None,
