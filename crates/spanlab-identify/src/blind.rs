@@ -20,11 +20,7 @@
 //! The structural damping ξ_s the inversion needs is searched over
 //! `structure_damping_range` (a heavy TMD's pair swaps its roles within a few tenths of a
 //! percent of it): the inversion kept is the one whose `design` and `spectrum` terms, with a
-//! log-normal prior about the other modes' median damping, are best. Where a trial's pole
-//! dampings admit no physical system (a heavy, lightly damped TMD's free decay), the
-//! modes' shares of the structure's motion, read from the energy of the two peaks, place
-//! f_s instead ([`crate::two_dof::structure_frequency_from_shares`]), and how that system's
-//! modal dampings agree with the pair's joins as `pole-damping`.
+//! log-normal prior about the other modes' median damping, are best.
 //!
 //! With a prior on f_s (`--f0-hz`), a pair must straddle it, f_s is the prior's, and the
 //! PSD split test scored against it joins as its clamped log-odds (`psd-split`), unless
@@ -55,10 +51,7 @@ use spanlab_modal::{Excitation, ModalResult, Mode, SingularSpectrum, mac};
 use crate::detect::{invert_split, logistic};
 use crate::drift::{StructureSignals, pair_drift};
 use crate::merged_pair::{Decline, MergedPairFit, fit_merged_pair};
-use crate::two_dof::{
-    PairPoles, TwoDof, den_hartog, invert_pair, structure_accelerance,
-    structure_frequency_from_shares,
-};
+use crate::two_dof::{PairPoles, TwoDof, den_hartog, invert_pair, structure_accelerance};
 
 /// Every threshold and scale of the blind detector, in one place.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -128,11 +121,6 @@ pub struct DetectionCriteria {
     pub max_pair_level_ratio: f64,
     /// Structural damping searched by the inversion (the pair's own modes cannot tell it).
     pub structure_damping_range: (f64, f64),
-    /// Spread (natural-log units) of an identified mode's damping ratio about the two-DOF
-    /// model's, for the inversion from the modes' shares of the structure's motion, whose
-    /// system does not reproduce the pair's dampings by construction (the damped inversion
-    /// does): each of the two modes' log-ratios costs a Gaussian of this width.
-    pub share_damping_sigma: f64,
     /// Width (natural-log units) of the prior on the structural damping about the other
     /// modes' median damping, when the record has other modes.
     pub structure_damping_sigma: f64,
@@ -235,7 +223,6 @@ impl Default for DetectionCriteria {
             spectrum_range: 30.0,
             max_pair_level_ratio: 20.0,
             structure_damping_range: (0.002, 0.02),
-            share_damping_sigma: 0.35,
             structure_damping_sigma: std::f64::consts::LN_2,
             // Fitted by `spanlab detection-set datasets/tmd-detection.toml --calibrate` on
             // the development draw (seed 1, 2000 records).
@@ -361,10 +348,10 @@ impl Serialize for Estimate {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Evidence {
     /// One of [`crate::EVIDENCE_TESTS`]: `shape`, `design`, `damping`, `spectrum`,
-    /// `trough`, `structure-damping`, `pole-damping`, `prior`, `psd-split`, `single-mode`,
-    /// `damping-ceiling`, `merged-pair` or `modes`; or `drift`, which adds nothing (its
-    /// log-likelihood ratio is 0: a pair that drifts leaves the record undecided), so it has
-    /// no column; or `model-updating`, the only test of `analyze --trace`'s decision
+    /// `trough`, `structure-damping`, `prior`, `psd-split`, `single-mode`, `damping-ceiling`,
+    /// `merged-pair` or `modes`; or `drift`, which adds nothing (its log-likelihood ratio is
+    /// 0: a pair that drifts leaves the record undecided), so it has no column; or
+    /// `model-updating`, the only test of `analyze --trace`'s decision
     /// ([`crate::updating`]), which has no column either (record rows describe the blind
     /// decision).
     pub test: &'static str,
@@ -436,8 +423,6 @@ struct Candidate {
     low: usize,
     high: usize,
     mac: Option<f64>,
-    /// How the inversion kept placed f_s.
-    placement: Placement,
     evidence: Vec<Evidence>,
 }
 
@@ -545,104 +530,6 @@ fn amplitude_at(spectrum: &SingularSpectrum, f_hz: f64) -> Option<f64> {
         .filter(|(f, _)| (**f - f_hz).abs() <= half)
         .map(|(_, v)| v.sqrt())
         .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v))))
-}
-
-/// The energy each of a pair's two peaks holds in the record's first singular value, from
-/// which the modes' shares of the structure's motion follow ([`PeakEnergies::lower_share`]).
-#[derive(Debug, Clone, Copy)]
-struct PeakEnergies {
-    /// The lower peak's: s₁ summed over the lines from it out to the pair's geometric mean
-    /// frequency on one side and as far on the other (arbitrary units, as `high`).
-    low: f64,
-    /// The upper peak's, likewise.
-    high: f64,
-    /// For a free decay (the whole-record spectrum from a second before the blow), the
-    /// seconds after the blow; None for a stationary record.
-    decay_s: Option<f64>,
-}
-
-impl PeakEnergies {
-    /// The pair's peak energies in `modal`'s spectrum: a free decay's whole-record DFT, else
-    /// the Welch average. None when a band holds no line.
-    fn of(modal: &ModalResult, poles: &PairPoles) -> Option<Self> {
-        let (sp, decay_s) = match (modal.excitation, modal.decay_spectrum.as_ref()) {
-            (Excitation::FreeDecay, Some(d)) => (d, Some(1.0 / d.resolution_hz - 1.0)),
-            _ => (&modal.spectrum, None),
-        };
-        let s1 = sp.values.first()?;
-        let (f1, f2) = (poles.f_low_hz, poles.f_high_hz);
-        let mid = (f1 * f2).sqrt();
-        let energy = |lo: f64, hi: f64| {
-            let e: f64 = sp
-                .freqs_hz
-                .iter()
-                .zip(s1)
-                .filter(|(f, _)| **f >= lo && **f < hi)
-                .map(|(_, v)| *v)
-                .sum();
-            (e > 0.0).then_some(e)
-        };
-        Some(Self {
-            low: energy(f1 - (mid - f1), mid)?,
-            high: energy(mid, f2 + (f2 - mid))?,
-            decay_s,
-        })
-    }
-
-    /// The share p₋ of the structure's motion that the lower of the modes `poles` carries
-    /// (its residue under a force on the structure, p₋ + p₊ = 1; see
-    /// [`structure_frequency_from_shares`]). Under a broadband force a mode's acceleration
-    /// energy is E ∝ p² ω / ξ; in a free decay it is the impulse response's,
-    /// E ∝ p² ω² (1 − e^(−2ξωT)) / (ξω) over the T seconds after the blow, which tends to the
-    /// same for a decay that dies out. Both modes carry the structure's shape, so where the
-    /// force and the stations are does not change the ratio. None unless both dampings are
-    /// positive.
-    fn lower_share(&self, poles: &PairPoles) -> Option<f64> {
-        if !(poles.xi_low > 0.0 && poles.xi_high > 0.0) {
-            return None;
-        }
-        let amplitude = |e: f64, f_hz: f64, xi: f64| {
-            let w = 2.0 * std::f64::consts::PI * f_hz;
-            match self.decay_s {
-                Some(t) if t > 0.0 => e * xi * w / (w * w * -(-2.0 * xi * w * t).exp_m1()),
-                _ => e * xi / w,
-            }
-            .sqrt()
-        };
-        let a1 = amplitude(self.low, poles.f_low_hz, poles.xi_low);
-        let a2 = amplitude(self.high, poles.f_high_hz, poles.xi_high);
-        let share = a1 / (a1 + a2);
-        share.is_finite().then_some(share)
-    }
-
-    /// The structure's frequency f_s the shares place ([`structure_frequency_from_shares`]).
-    fn structure_frequency_hz(&self, poles: &PairPoles) -> Option<f64> {
-        structure_frequency_from_shares(poles.f_low_hz, poles.f_high_hz, self.lower_share(poles)?)
-    }
-}
-
-/// How an inversion placed the bare structure's frequency f_s: by the four pole numbers
-/// (the damped inversion), by the prior, or by the modes' shares of the structure's motion.
-/// The intervals' draws place it the same way.
-#[derive(Debug, Clone, Copy)]
-enum Placement {
-    Poles,
-    Prior(F0Prior),
-    Shares(PeakEnergies),
-}
-
-/// How the damping ratios of `sys`'s two modes agree with the pair's identified ones: the
-/// sum of −½ (ln(ξ_model / ξ_identified) / `share_damping_sigma`)² over the two modes (0 for
-/// a system from the damped inversion, which reproduces them). None when `sys` has an
-/// overdamped mode.
-fn pole_damping_llr(sys: &TwoDof, poles: &PairPoles, c: &DetectionCriteria) -> Option<f64> {
-    let m = sys.poles()?;
-    Some(
-        [(m.xi_low, poles.xi_low), (m.xi_high, poles.xi_high)]
-            .iter()
-            .map(|(a, b)| -0.5 * ((a / b).ln() / c.share_damping_sigma).powi(2))
-            .sum(),
-    )
 }
 
 /// With a prior, f_s is the prior's and the undamped invariants give f_t and μ
@@ -794,56 +681,32 @@ fn candidate(
     // `structure_damping_sigma` about the other modes' median damping when there are
     // other modes. The undamped inversion is the last resort.
     let hint = structure_damping(modes, (i, j), c);
-    // Blind, where a trial's pole dampings admit no physical system (a heavy, lightly
-    // damped TMD's free decay: dampings of a few tenths of a percent, too noisy to place
-    // f_s through c₁), the modes' shares of the structure's motion place it instead
-    // ([`PeakEnergies`], [`structure_frequency_from_shares`]; then the undamped
-    // invariants, and ξ_t from the decay rates' sum). That system does not reproduce the
-    // pair's dampings, so their mismatch ([`pole_damping_llr`]) joins its fit and, for the
-    // system kept, the evidence. On the development draw (seed 1, 2–3 stations) it found 12
-    // more TMDs (8 as-built) and called 1 more bare span a TMD. Tried instead as a second
-    // inversion at every trial, the better of the two standing for it: 11 more as-built
-    // TMDs found, 15 more bare spans called TMDs, so not that way.
-    let energies = match prior {
-        None => PeakEnergies::of(modal, &poles),
-        Some(_) => None,
+    let invert = |xs: f64| match prior {
+        Some(p) => invert_with_prior(&poles, p.f0_hz, xs),
+        None => invert_pair(&poles, xs),
     };
-    let share_f_s = energies.and_then(|e| e.structure_frequency_hz(&poles));
-    // A trial's system and, for one placed by the shares, its pole-damping term.
-    let invert = |xs: f64| -> Option<(TwoDof, Option<f64>)> {
-        match prior {
-            Some(p) => invert_with_prior(&poles, p.f0_hz, xs).map(|s| (s, None)),
-            None => invert_pair(&poles, xs).map(|s| (s, None)).or_else(|| {
-                let s = invert_with_prior(&poles, share_f_s?, xs)?;
-                Some((s, Some(pole_damping_llr(&s, &poles, c)?)))
-            }),
-        }
-    };
-    let fit = |sys: &TwoDof, poles_llr: Option<f64>| {
+    let fit = |sys: &TwoDof| {
         let spectrum = spectrum_llr(modal, &poles, sys, c).map_or(0.0, |t| t.0);
         let prior_llr = hint.map_or(0.0, |h| {
             -0.5 * ((sys.structure_damping_ratio / h).ln() / c.structure_damping_sigma).powi(2)
         });
-        c.design_llr(sys).0 + spectrum + prior_llr + poles_llr.unwrap_or(0.0)
+        c.design_llr(sys).0 + spectrum + prior_llr
     };
     let trials = structure_damping_trials(hint, c);
-    let fits: Vec<(f64, TwoDof, Option<f64>)> = trials
+    let fits: Vec<(f64, TwoDof)> = trials
         .iter()
         .filter_map(|&xs| invert(xs))
-        .map(|(sys, poles_llr)| (fit(&sys, poles_llr), sys, poles_llr))
+        .map(|sys| (fit(&sys), sys))
         .collect();
     let best = fits.iter().max_by(|a, b| a.0.total_cmp(&b.0));
     // What the search costs: the log of the mean of the fits' likelihoods over the trials
     // relative to the best (0 when every trial fits as well; −ln(trials) when one does).
-    let occam = best.map_or(0.0, |(top, ..)| {
-        (fits.iter().map(|(f, ..)| (f - top).exp()).sum::<f64>() / trials.len() as f64).ln()
+    let occam = best.map_or(0.0, |(top, _)| {
+        (fits.iter().map(|(f, _)| (f - top).exp()).sum::<f64>() / trials.len() as f64).ln()
     });
-    let (sys, poles_llr, searched) = match best {
-        Some((_, sys, poles_llr)) => (*sys, *poles_llr, true),
-        None => match prior {
-            Some(p) => (invert_with_prior(&poles, p.f0_hz, 0.0)?, None, false),
-            None => (invert_pair(&poles, 0.0)?, None, false),
-        },
+    let (sys, searched) = match best {
+        Some((_, sys)) => (*sys, true),
+        None => (invert(0.0)?, false),
     };
     let mut evidence = Vec::new();
     if searched {
@@ -851,14 +714,12 @@ fn candidate(
             test: "structure-damping",
             llr: occam,
             says: format!(
-                "ξ_s {:.2} % fits best of {} trials over {:.1}–{:.1} % ({} invert, {} of them \
-                 placed by the modes' shares){}",
+                "ξ_s {:.2} % fits best of {} trials over {:.1}–{:.1} % ({} invert){}",
                 100.0 * sys.structure_damping_ratio,
                 trials.len(),
                 100.0 * c.structure_damping_range.0,
                 100.0 * c.structure_damping_range.1,
                 fits.len(),
-                fits.iter().filter(|f| f.2.is_some()).count(),
                 hint.map_or(String::new(), |h| format!(
                     "; the other modes' median {:.2} %",
                     100.0 * h
@@ -905,22 +766,6 @@ fn candidate(
         ),
     });
     let mut llr = shape + design + damping + occam;
-    if let (Some(t), Some(m)) = (poles_llr, sys.poles()) {
-        evidence.push(Evidence {
-            test: "pole-damping",
-            llr: t,
-            says: format!(
-                "f_s placed by the modes' shares of the structure's motion ({:.2} Hz); its \
-                 modes' dampings {:.2} % and {:.2} % against the pair's {:.2} % and {:.2} %",
-                sys.f_structure_hz,
-                100.0 * m.xi_low,
-                100.0 * m.xi_high,
-                100.0 * poles.xi_low,
-                100.0 * poles.xi_high
-            ),
-        });
-        llr += t;
-    }
     if let Some((t, says)) = spectrum_llr(modal, &poles, &sys, c) {
         evidence.push(Evidence {
             test: "spectrum",
@@ -948,18 +793,12 @@ fn candidate(
             ),
         });
     }
-    let placement = match (prior, poles_llr, energies) {
-        (Some(p), ..) => Placement::Prior(p),
-        (None, Some(_), Some(e)) => Placement::Shares(e),
-        _ => Placement::Poles,
-    };
     Some(Candidate {
         llr,
         sys,
         low: i,
         high: j,
         mac,
-        placement,
         evidence,
     })
 }
@@ -975,7 +814,7 @@ fn intervals(
     a: &Mode,
     b: &Mode,
     xi_s: f64,
-    placement: Placement,
+    prior: Option<F0Prior>,
     c: &DetectionCriteria,
 ) -> [(f64, f64); 6] {
     let mut rng = ChaCha8Rng::seed_from_u64(0x7d3d);
@@ -1000,17 +839,13 @@ fn intervals(
             f_high_hz: f1.max(f2),
             xi_high: if f1 <= f2 { x2 } else { x1 },
         };
-        // The same inversion as the point estimate's; with a prior, f_s drawn from it; by the
-        // shares, from the drawn dampings and the peaks' energies (held fixed).
-        let inverted = match placement {
-            Placement::Prior(pr) => {
+        // The same inversion as the point estimate's; with a prior, f_s drawn from it.
+        let inverted = match prior {
+            Some(pr) => {
                 let f0 = pr.f0_hz * (1.0 + pr.tolerance * std_norm.sample(&mut rng));
                 invert_with_prior(&p, f0, xs)
             }
-            Placement::Poles => invert_pair(&p, xs),
-            Placement::Shares(e) => e
-                .structure_frequency_hz(&p)
-                .and_then(|f| invert_with_prior(&p, f, xs)),
+            None => invert_pair(&p, xs),
         };
         if let Some(s) = inverted {
             for (col, v) in cols.iter_mut().zip([
@@ -1686,16 +1521,7 @@ fn detect_on_modes(
                 mac: f.mac,
                 merged_pair: merged,
                 // The fit's f_s, not the prior's: the intervals invert blind.
-                ..tmd_found(
-                    f.sys,
-                    (&lo_m, &hi_m),
-                    p,
-                    llr,
-                    reason,
-                    evidence,
-                    Placement::Poles,
-                    c,
-                )
+                ..tmd_found(f.sys, (&lo_m, &hi_m), p, llr, reason, evidence, None, c)
             };
         }
         return TmdDecision {
@@ -1773,16 +1599,7 @@ fn detect_on_modes(
         pair_hz,
         mac: b.mac,
         merged_pair: merged,
-        ..tmd_found(
-            b.sys,
-            (lo_m, hi_m),
-            p,
-            b.llr,
-            reason,
-            evidence,
-            b.placement,
-            c,
-        )
+        ..tmd_found(b.sys, (lo_m, hi_m), p, b.llr, reason, evidence, prior, c)
     }
 }
 
@@ -1815,10 +1632,10 @@ fn tmd_found(
     llr: f64,
     reason: String,
     evidence: Vec<Evidence>,
-    placement: Placement,
+    prior: Option<F0Prior>,
     c: &DetectionCriteria,
 ) -> TmdDecision {
-    let iv = intervals(lo_m, hi_m, s.structure_damping_ratio, placement, c);
+    let iv = intervals(lo_m, hi_m, s.structure_damping_ratio, prior, c);
     let q = s.tuning_ratio();
     let d = s.damping_over_optimal();
     let verdict = verdict_of(&s, c);
@@ -1853,56 +1670,6 @@ mod tests {
     use super::*;
     use spanlab_modal::C64;
     use std::f64::consts::PI;
-
-    #[test]
-    fn the_peaks_energies_give_the_modes_shares_and_f_s() {
-        // The paper's as-built TMD (μ 0.24 at 1.076 f_s, 0.75 %) on a 5 Hz span damped at
-        // 0.5 %: the structure's exact accelerance |A|² under a white force, summed over the
-        // bands PeakEnergies uses, must give the share of the undamped closed form,
-        // p₋ = 1/(1 + μ a₋²), a₋ = f_t²/(f_t² − f₋²), and with it f_s.
-        let sys = TwoDof {
-            f_structure_hz: 5.0,
-            structure_damping_ratio: 0.005,
-            f_tmd_hz: 1.076 * 5.0,
-            tmd_damping_ratio: 0.0075,
-            mass_ratio: 0.24,
-        };
-        let poles = sys.poles().expect("underdamped");
-        let (f1, f2) = (poles.f_low_hz, poles.f_high_hz);
-        let mid = (f1 * f2).sqrt();
-        let df = 1e-4;
-        let band = |lo: f64, hi: f64| -> f64 {
-            let n = ((hi - lo) / df) as usize;
-            (0..n)
-                .map(|k| structure_accelerance(&sys, lo + (k as f64 + 0.5) * df).powi(2))
-                .sum()
-        };
-        let e = PeakEnergies {
-            low: band(f1 - (mid - f1), mid),
-            high: band(mid, f2 + (f2 - mid)),
-            decay_s: None,
-        };
-        let ft2 = sys.f_tmd_hz * sys.f_tmd_hz;
-        let a = ft2 / (ft2 - f1 * f1);
-        let truth = 1.0 / (1.0 + sys.mass_ratio * a * a);
-        let share = e.lower_share(&poles).expect("a share");
-        assert!(
-            (share / truth - 1.0).abs() < 0.03,
-            "share {share} vs {truth}"
-        );
-        let f_s = e.structure_frequency_hz(&poles).expect("f_s");
-        assert!((f_s / sys.f_structure_hz - 1.0).abs() < 0.01, "f_s {f_s}");
-        // The bands' truncation and the other mode's skirt are what the 3 % allows; without
-        // the damping weighting (E ∝ p² ω/ξ) the share would be off by far more.
-        let unweighted = {
-            let (x1, x2) = ((e.low / f1).sqrt(), (e.high / f2).sqrt());
-            x1 / (x1 + x2)
-        };
-        assert!(
-            (unweighted / truth - 1.0).abs() > 0.1,
-            "{unweighted} vs {truth}"
-        );
-    }
 
     /// A two-station spectrum whose s₁ is `power` and s₂ a flat floor 60 dB under its peak.
     fn spectrum(freqs_hz: Vec<f64>, power: Vec<f64>) -> SingularSpectrum {

@@ -16,20 +16,19 @@ use crate::analysis::ChannelAnalysis;
 use crate::blind::{Estimate, F0Prior, TmdDecision};
 
 /// The schema of the record-level table (in the Parquet metadata key `spanlab.schema`).
-pub const RECORD_SCHEMA: &str = "spanlab.record-features/6";
+pub const RECORD_SCHEMA: &str = "spanlab.record-features/5";
 
 /// Modes reported per record (ascending in frequency from the lowest in the band).
 pub const MODES_PER_RECORD: usize = 4;
 
 /// The tests of the blind decision that get an `llr_<test>` column, in order.
-pub const EVIDENCE_TESTS: [&str; 13] = [
+pub const EVIDENCE_TESTS: [&str; 12] = [
     "shape",
     "design",
     "damping",
     "spectrum",
     "trough",
     "structure-damping",
-    "pole-damping",
     "prior",
     "psd-split",
     "single-mode",

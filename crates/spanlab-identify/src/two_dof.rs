@@ -196,29 +196,6 @@ pub fn invert_pair(p: &PairPoles, xi_s: f64) -> Option<TwoDof> {
     })
 }
 
-/// The bare structure's frequency f_s (Hz) of the pair at `f_low_hz`, `f_high_hz` whose
-/// lower mode carries the share `low_share` of the structure's motion: the two modes'
-/// residues at the structure under a force on it, p₋ and p₊ = 1 − p₋ (per unit modal mass,
-/// undamped). The TMD's spring carries no static force, so the structure's static
-/// flexibility is its own: p₋/ω₋² + p₊/ω₊² = 1/ω_s². With f_s, f_t and μ follow from the
-/// undamped invariants (f₋f₊ = f_s f_t, f₋² + f₊² = f_s² + (1+μ) f_t²), and every share in
-/// (0, 1) gives a physical system (ω_s, ω_t between the modes, μ ≥ 0). Unlike
-/// [`invert_pair`] it needs no damping: the light, noisy dampings of a heavy, lightly damped
-/// TMD's pair do not pin μ, the modes' amplitudes do. None unless 0 < `low_share` < 1 and
-/// 0 < f₋ < f₊.
-pub fn structure_frequency_from_shares(
-    f_low_hz: f64,
-    f_high_hz: f64,
-    low_share: f64,
-) -> Option<f64> {
-    let ok = low_share > 0.0 && low_share < 1.0 && f_low_hz > 0.0 && f_high_hz > f_low_hz;
-    ok.then(|| {
-        (low_share / (f_low_hz * f_low_hz) + (1.0 - low_share) / (f_high_hz * f_high_hz))
-            .sqrt()
-            .recip()
-    })
-}
-
 /// The structure's accelerance |A(f)| (acceleration over force, per unit modal mass) of
 /// the two-DOF system at `f_hz`: the spectrum shape a pair shows at the structure's
 /// stations, with its anti-resonance at f_t.

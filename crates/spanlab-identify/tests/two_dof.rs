@@ -2,9 +2,7 @@
 //! optimum's modes quoted in DESIGN.md §3, the paper's Table 1 optimum, and the modes
 //! spanlab-model's eigen-solver gives for a one-mode structure carrying a TMD.
 
-use spanlab_identify::two_dof::{
-    PairPoles, TwoDof, den_hartog, invert_pair, structure_frequency_from_shares,
-};
+use spanlab_identify::two_dof::{PairPoles, TwoDof, den_hartog, invert_pair};
 use spanlab_model::{ModalMode, Scenario, Structure, StructureKind, Tmd, frozen_modes};
 
 fn optimal(mu: f64, f_s: f64, xi_s: f64) -> TwoDof {
@@ -126,57 +124,6 @@ fn the_pair_is_the_models_eigen_pair_and_inverts_back() {
             assert!((a / b - 1.0).abs() < 1e-6, "μ {mu}: {what} {a} vs {b}");
         }
     }
-}
-
-#[test]
-fn the_modes_shares_of_the_structures_motion_give_f_s_without_damping() {
-    // The undamped structure + TMD (masses 1 and μ, stiffnesses ω_s² and μω_t²) solved by
-    // nalgebra's symmetric eigen-decomposition of M^-1/2 K M^-1/2: the structure's share of
-    // mode i is its mass-normalised shape entry squared. The closed form must return f_s,
-    // and with it the undamped invariants f_t and μ.
-    for (f_s, mu, f_t) in [
-        (9.8, 0.47, 10.54), // the paper's as-built TMD (modal μ)
-        (3.0, 0.24, 3.3),   // the as-built ratios on a 3 Hz span
-        (12.0, 0.01, 11.2), // light, tuned low
-        (5.0, 0.05, 5.4),   // detuned high
-    ] {
-        let (ws, wt) = (
-            2.0 * std::f64::consts::PI * f_s,
-            2.0 * std::f64::consts::PI * f_t,
-        );
-        let kt = mu * wt * wt;
-        let k = nalgebra::Matrix2::new(ws * ws + kt, -kt, -kt, kt);
-        let m_inv_sqrt = nalgebra::Matrix2::new(1.0, 0.0, 0.0, 1.0 / mu.sqrt());
-        let e = nalgebra::SymmetricEigen::new(m_inv_sqrt * k * m_inv_sqrt);
-        let mut modes: Vec<(f64, f64)> = (0..2)
-            .map(|i| {
-                let phi = m_inv_sqrt * e.eigenvectors.column(i);
-                (
-                    e.eigenvalues[i].sqrt() / (2.0 * std::f64::consts::PI),
-                    phi[0] * phi[0],
-                )
-            })
-            .collect();
-        modes.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let [(f_lo, p_lo), (f_hi, p_hi)] = [modes[0], modes[1]];
-        assert!((p_lo + p_hi - 1.0).abs() < 1e-12, "shares {p_lo} + {p_hi}");
-        let back = structure_frequency_from_shares(f_lo, f_hi, p_lo).expect("a share in (0, 1)");
-        assert!((back / f_s - 1.0).abs() < 1e-9, "f_s {back} vs {f_s}");
-        let f_t_back = f_lo * f_hi / back;
-        let mu_back = (f_lo * f_lo + f_hi * f_hi - back * back) / (f_t_back * f_t_back) - 1.0;
-        assert!(
-            (f_t_back / f_t - 1.0).abs() < 1e-9,
-            "f_t {f_t_back} vs {f_t}"
-        );
-        assert!((mu_back / mu - 1.0).abs() < 1e-7, "μ {mu_back} vs {mu}");
-    }
-    for bad in [0.0, 1.0, -0.1, f64::NAN] {
-        assert!(
-            structure_frequency_from_shares(9.0, 11.0, bad).is_none(),
-            "share {bad}"
-        );
-    }
-    assert!(structure_frequency_from_shares(11.0, 9.0, 0.5).is_none());
 }
 
 #[test]
