@@ -183,6 +183,11 @@ pub struct DetectionCriteria {
     pub trough_slack_np: f64,
     /// …beyond it a Gaussian fall-off of this width, nepers of a power ratio.
     pub trough_sigma_np: f64,
+    /// With one station the trough's floor is the spectrum's noise floor, read as this
+    /// quantile of s₁ over the analysed band's lines (the sensors' noise is white and the
+    /// modes fill a small part of the band; the 0.1 and 0.25 quantiles made the same
+    /// decisions on the development draw).
+    pub one_station_floor_quantile: f64,
     /// Modes above (1 − this) × the analysed band's top frequency are not used. The development set's
     /// sensors (an anti-alias filter at 0.8 of the Nyquist frequency, 51.2 Hz at 128 Hz)
     /// put an SSI pole at 48.9–50 Hz, just under the default band's 50 Hz top, in one record
@@ -248,6 +253,7 @@ impl Default for DetectionCriteria {
             merged_decay_degrees: 8.0,
             trough_slack_np: 1.0,
             trough_sigma_np: 1.0,
+            one_station_floor_quantile: 0.1,
             band_edge_fraction: 0.03,
             drift_min_segments: 6,
             drift_max_p_value: 0.05,
@@ -596,8 +602,10 @@ fn spectrum_llr(
 /// is higher (the noise and the other modes: a dip is not seen below them). A trough
 /// shallower than that by more than `trough_slack_np` costs a Gaussian fall-off of width
 /// `trough_sigma_np` (nepers of a power ratio); a deeper one costs nothing, so the test only
-/// ever subtracts. Two or more stations only (s₂ is the floor); None when the peaks leave
-/// no lines between them. The spectrum is the Welch average: its peaks are the largest line
+/// ever subtracts. With one station there is no s₂: the floor is the spectrum's noise floor
+/// over `band_hz` instead ([`noise_floor`]); it called 4 fewer of the development draw's 336
+/// one-station bare spans TMDs and missed no TMD more. None when the peaks leave no lines
+/// between them. The spectrum is the Welch average: its peaks are the largest line
 /// within a cell of each pole and its lines carry Hann's leakage, neither of which the
 /// model has, so a lightly damped TMD's dip reads somewhat shallower than the model's (the
 /// slack absorbs it). On a free decay, too, it reads the Welch average, as the `spectrum`
@@ -605,15 +613,20 @@ fn spectrum_llr(
 /// matrix has rank one and no s₂ floor (tried on the development draw: 8 more TMDs missed).
 fn trough_llr(
     sp: &SingularSpectrum,
+    band_hz: (f64, f64),
     poles: &PairPoles,
     sys: &TwoDof,
     stations: usize,
     c: &DetectionCriteria,
 ) -> Option<(f64, String)> {
-    let (s1, s2) = (sp.values.first()?, sp.values.get(1)?);
-    if stations < 2 {
-        return None;
-    }
+    let s1 = sp.values.first()?;
+    let floor_at = |k: usize| -> Option<f64> {
+        if stations >= 2 {
+            sp.values.get(1).map(|s2| s2[k])
+        } else {
+            noise_floor(sp, band_hz, c.one_station_floor_quantile)
+        }
+    };
     let lo = amplitude_at(sp, poles.f_low_hz)?;
     let hi = amplitude_at(sp, poles.f_high_hz)?;
     let guard = 2.0 * sp.resolution_hz;
@@ -632,7 +645,7 @@ fn trough_llr(
         .fold(f64::INFINITY, f64::min)
         / model_peaks;
     let observed = s1[k_min] / peaks;
-    let floor = s2[k_min] / peaks;
+    let floor = floor_at(k_min)? / peaks;
     let expected = model.max(floor);
     if observed.is_nan() || observed <= 0.0 || expected.is_nan() || expected <= 0.0 {
         return None;
@@ -643,10 +656,29 @@ fn trough_llr(
         llr,
         format!(
             "the trough between the peaks at {:.2} Hz: {observed:.1e} of their power, the \
-             two-DOF model's {model:.1e}, the floor (s₂) {floor:.1e}",
-            sp.freqs_hz[k_min]
+             two-DOF model's {model:.1e}, the floor ({}) {floor:.1e}",
+            sp.freqs_hz[k_min],
+            if stations >= 2 { "s₂" } else { "the noise's" }
         ),
     ))
+}
+
+/// The noise floor of a one-station spectrum: the `quantile` of s₁ over its positive lines
+/// within `band_hz`. None when the band holds no such line.
+fn noise_floor(sp: &SingularSpectrum, (lo, hi): (f64, f64), quantile: f64) -> Option<f64> {
+    let s1 = sp.values.first()?;
+    let mut v: Vec<f64> = sp
+        .freqs_hz
+        .iter()
+        .zip(s1)
+        .filter(|(f, x)| **f >= lo && **f <= hi && **x > 0.0)
+        .map(|(_, x)| *x)
+        .collect();
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    Some(v[((v.len() - 1) as f64 * quantile.clamp(0.0, 1.0)).round() as usize])
 }
 
 fn candidate(
@@ -774,7 +806,7 @@ fn candidate(
         });
         llr += t;
     }
-    if let Some((t, says)) = trough_llr(&modal.spectrum, &poles, &sys, stations, c) {
+    if let Some((t, says)) = trough_llr(&modal.spectrum, modal.band_hz, &poles, &sys, stations, c) {
         evidence.push(Evidence {
             test: "trough",
             llr: t,
@@ -1687,16 +1719,10 @@ mod tests {
         }
     }
 
-    /// The anti-resonance test against closed forms: the structure + TMD's own accelerance
-    /// (DESIGN.md §3) passes it; two natural modes at the same poles, each the squared
-    /// accelerance of a single-degree-of-freedom mode with its peak matched and their powers
-    /// added (independent forces), dip far less between the peaks and fail it. Here, with
-    /// ξ_t = 1 %, the pair's trough is 0.017 of its peaks in amplitude and the two modes'
-    /// 0.126; at
-    /// ξ_t = 3 % they are 0.096 and 0.250, and the test costs the two modes only 0.4: it
-    /// tells a lightly damped TMD's deep anti-resonance best.
-    #[test]
-    fn a_tmd_pairs_trough_is_its_anti_resonance_and_two_modes_have_none() {
+    /// The trough tests' case: a structure + TMD (10 Hz, μ 0.05, f_t 9.5 Hz, both damped at
+    /// 1 %), its pair, 5–15 Hz lines, its structure's |A|², and two natural modes at the
+    /// pair's poles with the same peaks, their powers added.
+    fn trough_case() -> (TwoDof, PairPoles, Vec<f64>, Vec<f64>, Vec<f64>) {
         let sys = TwoDof {
             f_structure_hz: 10.0,
             structure_damping_ratio: 0.01,
@@ -1706,14 +1732,10 @@ mod tests {
         };
         let poles = sys.poles().expect("an underdamped pair");
         let freqs: Vec<f64> = (0..2000).map(|k| 5.0 + 0.005 * k as f64).collect();
-        let c = DetectionCriteria::default();
         let tmd: Vec<f64> = freqs
             .iter()
             .map(|&f| structure_accelerance(&sys, f).powi(2))
             .collect();
-        let (t, says) = trough_llr(&spectrum(freqs.clone(), tmd), &poles, &sys, 2, &c)
-            .expect("lines between the peaks");
-        assert!(t > -1e-9, "{t}: {says}");
         let sdof = |f: f64, fn_hz: f64, xi: f64| {
             let r = f / fn_hz;
             r.powi(4) / ((1.0 - r * r).powi(2) + (2.0 * xi * r).powi(2))
@@ -1730,9 +1752,68 @@ mod tests {
                     + hi * sdof(f, poles.f_high_hz, poles.xi_high)
             })
             .collect();
-        let (t, says) = trough_llr(&spectrum(freqs, two_modes), &poles, &sys, 2, &c)
+        (sys, poles, freqs, tmd, two_modes)
+    }
+
+    /// The anti-resonance test against closed forms: the structure + TMD's own accelerance
+    /// (DESIGN.md §3) passes it; two natural modes at the same poles, each the squared
+    /// accelerance of a single-degree-of-freedom mode with its peak matched and their powers
+    /// added (independent forces), dip far less between the peaks and fail it. Here, with
+    /// ξ_t = 1 %, the pair's trough is 0.017 of its peaks in amplitude and the two modes'
+    /// 0.126; at
+    /// ξ_t = 3 % they are 0.096 and 0.250, and the test costs the two modes only 0.4: it
+    /// tells a lightly damped TMD's deep anti-resonance best.
+    #[test]
+    fn a_tmd_pairs_trough_is_its_anti_resonance_and_two_modes_have_none() {
+        let (sys, poles, freqs, tmd, two_modes) = trough_case();
+        let c = DetectionCriteria::default();
+        let all = (0.0, f64::INFINITY);
+        let (t, says) = trough_llr(&spectrum(freqs.clone(), tmd), all, &poles, &sys, 2, &c)
+            .expect("lines between the peaks");
+        assert!(t > -1e-9, "{t}: {says}");
+        let (t, says) = trough_llr(&spectrum(freqs, two_modes), all, &poles, &sys, 2, &c)
             .expect("lines between the peaks");
         assert!(t < -3.0, "{t}: {says}");
+    }
+
+    /// With one station the floor is the spectrum's noise floor (its 10th percentile over
+    /// the band), not s₂. The same pair and two modes as above, one station, over a white
+    /// sensor floor 40 dB under the peaks: the pair's anti-resonance passes, the two modes'
+    /// shallow dip does not. And a floor as high as the two modes' dip makes it unreadable:
+    /// the test then costs nothing.
+    #[test]
+    fn with_one_station_the_trough_is_held_against_the_noise_floor() {
+        let (sys, poles, freqs, tmd, two_modes) = trough_case();
+        let c = DetectionCriteria::default();
+        let top = tmd.iter().cloned().fold(0.0, f64::max);
+        let one_station = |power: Vec<f64>| SingularSpectrum {
+            resolution_hz: 0.005,
+            freqs_hz: freqs.clone(),
+            values: vec![power],
+            first_vectors: vec![vec![C64::new(1.0, 0.0)]; freqs.len()],
+            nperseg: 200,
+            padding: 1,
+            segments: 64,
+            effective_segments: 64.0,
+        };
+        let spectra = |floor: f64| {
+            let with_floor = |p: &[f64]| p.iter().map(|v| v + floor).collect::<Vec<f64>>();
+            (
+                one_station(with_floor(&tmd)),
+                one_station(with_floor(&two_modes)),
+            )
+        };
+        let band = (5.0, 15.0);
+        let (tmd, two) = spectra(1e-4 * top);
+        let (t, says) = trough_llr(&tmd, band, &poles, &sys, 1, &c).expect("a trough");
+        assert!(t > -1e-9, "{t}: {says}");
+        assert!(says.contains("the noise's"), "{says}");
+        let (t, says) = trough_llr(&two, band, &poles, &sys, 1, &c).expect("a trough");
+        assert!(t < -3.0, "{t}: {says}");
+        // Noise as high as the two modes' trough (0.126² of the peaks' power) hides it.
+        let (_, two) = spectra(0.03 * top);
+        let (t, says) = trough_llr(&two, band, &poles, &sys, 1, &c).expect("a trough");
+        assert!(t > -0.5, "{t}: {says}");
     }
 
     /// The modal damping ratios of a structure (mass 1) with a TMD (mass μ) hung on it, from
