@@ -603,17 +603,20 @@ fn spectrum_llr(
 /// shallower than that by more than `trough_slack_np` costs a Gaussian fall-off of width
 /// `trough_sigma_np` (nepers of a power ratio); a deeper one costs nothing, so the test only
 /// ever subtracts. With one station there is no s₂: the floor is the spectrum's noise floor
-/// over `band_hz` instead ([`noise_floor`]); it called 4 fewer of the development draw's 336
-/// one-station bare spans TMDs and missed no TMD more. None when the peaks leave no lines
-/// between them. The spectrum is the Welch average: its peaks are the largest line
-/// within a cell of each pole and its lines carry Hann's leakage, neither of which the
-/// model has, so a lightly damped TMD's dip reads somewhat shallower than the model's (the
-/// slack absorbs it). On a free decay, too, it reads the Welch average, as the `spectrum`
-/// test does: the decay's whole-record spectrum is one segment, so its cross-spectral
-/// matrix has rank one and no s₂ floor (tried on the development draw: 8 more TMDs missed).
+/// over `band_hz` ([`noise_floor`]) plus the skirts there of the record's `other_modes`
+/// (frequency in Hz, damping ratio; [`mode_skirts`]), which fill a dip as s₂ would; it called
+/// 4 fewer of the development draw's 336 one-station bare spans TMDs and missed no TMD more.
+/// None when the peaks leave no lines between them. The spectrum is the Welch average: its
+/// peaks are the largest line within a cell of each pole and its lines carry Hann's
+/// leakage, neither of which the model has, so a lightly damped TMD's dip reads somewhat
+/// shallower than the model's (the slack absorbs it). On a free decay, too, it reads the
+/// Welch average, as the `spectrum` test does: the decay's whole-record spectrum is one
+/// segment, so its cross-spectral matrix has rank one and, with two stations or more, no s₂
+/// floor (tried on the development draw: 8 more TMDs missed).
 fn trough_llr(
     sp: &SingularSpectrum,
     band_hz: (f64, f64),
+    other_modes: &[(f64, f64)],
     poles: &PairPoles,
     sys: &TwoDof,
     stations: usize,
@@ -624,7 +627,10 @@ fn trough_llr(
         if stations >= 2 {
             sp.values.get(1).map(|s2| s2[k])
         } else {
-            noise_floor(sp, band_hz, c.one_station_floor_quantile)
+            Some(
+                noise_floor(sp, band_hz, c.one_station_floor_quantile)?
+                    + mode_skirts(sp, other_modes, sp.freqs_hz[k]),
+            )
         }
     };
     let lo = amplitude_at(sp, poles.f_low_hz)?;
@@ -661,6 +667,24 @@ fn trough_llr(
             if stations >= 2 { "s₂" } else { "the noise's" }
         ),
     ))
+}
+
+/// The power the `modes` (frequency in Hz, damping ratio) put into s₁ at `f_hz`: each a
+/// single mode's acceleration response |H|² = r⁴/((1 − r²)² + (2ξr)²), r = f/f_m, scaled to
+/// the spectrum's peak at it ([`amplitude_at`]), the powers added.
+fn mode_skirts(sp: &SingularSpectrum, modes: &[(f64, f64)], f_hz: f64) -> f64 {
+    let shape = |f: f64, fm: f64, xi: f64| {
+        let r = f / fm;
+        r.powi(4) / ((1.0 - r * r).powi(2) + (2.0 * xi * r).powi(2))
+    };
+    modes
+        .iter()
+        .filter(|(fm, xi)| *fm > 0.0 && *xi > 0.0)
+        .filter_map(|&(fm, xi)| {
+            let peak = amplitude_at(sp, fm)?.powi(2);
+            Some(peak * shape(f_hz, fm, xi) / shape(fm, fm, xi))
+        })
+        .sum()
 }
 
 /// The noise floor of a one-station spectrum: the `quantile` of s₁ over its positive lines
@@ -806,7 +830,21 @@ fn candidate(
         });
         llr += t;
     }
-    if let Some((t, says)) = trough_llr(&modal.spectrum, modal.band_hz, &poles, &sys, stations, c) {
+    let other_modes: Vec<(f64, f64)> = modes
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| *k != i && *k != j)
+        .filter_map(|(_, m)| Some((m.frequency_hz, m.damping_ratio?)))
+        .collect();
+    if let Some((t, says)) = trough_llr(
+        &modal.spectrum,
+        modal.band_hz,
+        &other_modes,
+        &poles,
+        &sys,
+        stations,
+        c,
+    ) {
         evidence.push(Evidence {
             test: "trough",
             llr: t,
@@ -1720,9 +1758,12 @@ mod tests {
     }
 
     /// The trough tests' case: a structure + TMD (10 Hz, μ 0.05, f_t 9.5 Hz, both damped at
-    /// 1 %), its pair, 5–15 Hz lines, its structure's |A|², and two natural modes at the
-    /// pair's poles with the same peaks, their powers added.
-    fn trough_case() -> (TwoDof, PairPoles, Vec<f64>, Vec<f64>, Vec<f64>) {
+    /// 1 %), its pair, `lines` lines 0.005 Hz apart from `from_hz`, its structure's |A|², and
+    /// two natural modes at the pair's poles with the same peaks, their powers added.
+    fn trough_case(
+        lines: usize,
+        from_hz: f64,
+    ) -> (TwoDof, PairPoles, Vec<f64>, Vec<f64>, Vec<f64>) {
         let sys = TwoDof {
             f_structure_hz: 10.0,
             structure_damping_ratio: 0.01,
@@ -1731,7 +1772,7 @@ mod tests {
             mass_ratio: 0.05,
         };
         let poles = sys.poles().expect("an underdamped pair");
-        let freqs: Vec<f64> = (0..2000).map(|k| 5.0 + 0.005 * k as f64).collect();
+        let freqs: Vec<f64> = (0..lines).map(|k| from_hz + 0.005 * k as f64).collect();
         let tmd: Vec<f64> = freqs
             .iter()
             .map(|&f| structure_accelerance(&sys, f).powi(2))
@@ -1765,55 +1806,105 @@ mod tests {
     /// tells a lightly damped TMD's deep anti-resonance best.
     #[test]
     fn a_tmd_pairs_trough_is_its_anti_resonance_and_two_modes_have_none() {
-        let (sys, poles, freqs, tmd, two_modes) = trough_case();
+        let (sys, poles, freqs, tmd, two_modes) = trough_case(2000, 5.0);
         let c = DetectionCriteria::default();
         let all = (0.0, f64::INFINITY);
-        let (t, says) = trough_llr(&spectrum(freqs.clone(), tmd), all, &poles, &sys, 2, &c)
+        let (t, says) = trough_llr(&spectrum(freqs.clone(), tmd), all, &[], &poles, &sys, 2, &c)
             .expect("lines between the peaks");
         assert!(t > -1e-9, "{t}: {says}");
-        let (t, says) = trough_llr(&spectrum(freqs, two_modes), all, &poles, &sys, 2, &c)
+        let (t, says) = trough_llr(&spectrum(freqs, two_modes), all, &[], &poles, &sys, 2, &c)
             .expect("lines between the peaks");
         assert!(t < -3.0, "{t}: {says}");
     }
 
-    /// With one station the floor is the spectrum's noise floor (its 10th percentile over
-    /// the band), not s₂. The same pair and two modes as above, one station, over a white
-    /// sensor floor 40 dB under the peaks: the pair's anti-resonance passes, the two modes'
-    /// shallow dip does not. And a floor as high as the two modes' dip makes it unreadable:
-    /// the test then costs nothing.
-    #[test]
-    fn with_one_station_the_trough_is_held_against_the_noise_floor() {
-        let (sys, poles, freqs, tmd, two_modes) = trough_case();
-        let c = DetectionCriteria::default();
-        let top = tmd.iter().cloned().fold(0.0, f64::max);
-        let one_station = |power: Vec<f64>| SingularSpectrum {
+    /// A one-station spectrum of `power` on `freqs` (0.005 Hz lines).
+    fn one_station(freqs: &[f64], power: Vec<f64>) -> SingularSpectrum {
+        SingularSpectrum {
             resolution_hz: 0.005,
-            freqs_hz: freqs.clone(),
+            freqs_hz: freqs.to_vec(),
             values: vec![power],
             first_vectors: vec![vec![C64::new(1.0, 0.0)]; freqs.len()],
             nperseg: 200,
             padding: 1,
             segments: 64,
             effective_segments: 64.0,
-        };
-        let spectra = |floor: f64| {
-            let with_floor = |p: &[f64]| p.iter().map(|v| v + floor).collect::<Vec<f64>>();
-            (
-                one_station(with_floor(&tmd)),
-                one_station(with_floor(&two_modes)),
+        }
+    }
+
+    /// With one station the floor is the spectrum's noise floor (its 10th percentile over
+    /// the band) and the other modes' skirts, not s₂. The pair and the two modes above, on
+    /// 1–50 Hz lines over a white sensor floor 10⁻⁴ of the higher peak's power: the pair's
+    /// anti-resonance passes, the two modes' shallow dip does not, and a floor 3 times their
+    /// dip makes it unreadable (the test then costs nothing). A natural mode at 12 Hz as
+    /// strong as the pair, whose skirt fills the pair's dip, costs the pair nothing once it
+    /// is among the other modes, and does when it is left out.
+    #[test]
+    fn with_one_station_the_trough_is_held_against_the_noise_floor() {
+        let (sys, poles, freqs, tmd, two_modes) = trough_case(9800, 1.0);
+        let c = DetectionCriteria::default();
+        let top = tmd.iter().cloned().fold(0.0, f64::max);
+        let plus = |p: &[f64], floor: f64| p.iter().map(|v| v + floor).collect::<Vec<f64>>();
+        let band = (1.0, 50.0);
+        let trough = |power: Vec<f64>, others: &[(f64, f64)]| {
+            trough_llr(
+                &one_station(&freqs, power),
+                band,
+                others,
+                &poles,
+                &sys,
+                1,
+                &c,
             )
+            .expect("a trough")
         };
-        let band = (5.0, 15.0);
-        let (tmd, two) = spectra(1e-4 * top);
-        let (t, says) = trough_llr(&tmd, band, &poles, &sys, 1, &c).expect("a trough");
+        let (t, says) = trough(plus(&tmd, 1e-4 * top), &[]);
         assert!(t > -1e-9, "{t}: {says}");
         assert!(says.contains("the noise's"), "{says}");
-        let (t, says) = trough_llr(&two, band, &poles, &sys, 1, &c).expect("a trough");
-        assert!(t < -3.0, "{t}: {says}");
-        // Noise as high as the two modes' trough (0.126² of the peaks' power) hides it.
-        let (_, two) = spectra(0.03 * top);
-        let (t, says) = trough_llr(&two, band, &poles, &sys, 1, &c).expect("a trough");
+        // Measured −3.35: the band's 10th percentile lies on the pair's skirts, 4.4e-4 of
+        // the peaks' power, above the white floor's 1.6e-4.
+        let (t, says) = trough(plus(&two_modes, 1e-4 * top), &[]);
+        assert!(t < -2.0, "{t}: {says}");
+        let dip = 0.126_f64.powi(2) * top;
+        let (t, says) = trough(plus(&two_modes, 3.0 * dip), &[]);
         assert!(t > -0.5, "{t}: {says}");
+        let neighbour = |f: f64| {
+            let r = f / 12.0;
+            top * 0.04_f64.powi(2) * r.powi(4) / ((1.0 - r * r).powi(2) + (0.04 * r).powi(2))
+        };
+        let with_mode: Vec<f64> = freqs
+            .iter()
+            .zip(&tmd)
+            .map(|(&f, p)| p + neighbour(f) + 1e-4 * top)
+            .collect();
+        let (t, says) = trough(with_mode.clone(), &[(12.0, 0.02)]);
+        assert!(t > -1e-9, "{t}: {says}");
+        // Left out, the mode's skirt reads as a dip filled in (measured −0.50; the skirt
+        // also lifts the band's 10th percentile, which softens it).
+        let (t, says) = trough(with_mode, &[]);
+        assert!(t < -0.25, "{t}: {says}");
+    }
+
+    #[test]
+    fn the_noise_floor_is_a_quantile_of_the_bands_lines() {
+        // Lines 0–60 Hz: 1, 2, 3, … in 1–50 Hz, far lower outside it (a filter's skirt).
+        let freqs: Vec<f64> = (0..600).map(|k| 0.1 * k as f64).collect();
+        let power: Vec<f64> = freqs
+            .iter()
+            .enumerate()
+            .map(|(k, &f)| {
+                if (1.0..=50.0).contains(&f) {
+                    k as f64
+                } else {
+                    1e-12
+                }
+            })
+            .collect();
+        let sp = one_station(&freqs, power);
+        let inside: Vec<f64> = (10..=500).map(|k| k as f64).collect();
+        assert_eq!(noise_floor(&sp, (1.0, 50.0), 0.0), Some(inside[0]));
+        assert_eq!(noise_floor(&sp, (1.0, 50.0), 0.1), Some(inside[49]));
+        assert_eq!(noise_floor(&sp, (1.0, 50.0), 1.0), Some(inside[490]));
+        assert_eq!(noise_floor(&sp, (70.0, 80.0), 0.1), None);
     }
 
     /// The modal damping ratios of a structure (mass 1) with a TMD (mass μ) hung on it, from
