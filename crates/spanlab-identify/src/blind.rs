@@ -664,7 +664,11 @@ fn trough_llr(
             "the trough between the peaks at {:.2} Hz: {observed:.1e} of their power, the \
              two-DOF model's {model:.1e}, the floor ({}) {floor:.1e}",
             sp.freqs_hz[k_min],
-            if stations >= 2 { "s₂" } else { "the noise's" }
+            if stations >= 2 {
+                "s₂"
+            } else {
+                "the noise's and the other modes' skirts"
+            }
         ),
     ))
 }
