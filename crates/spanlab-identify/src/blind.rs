@@ -51,7 +51,9 @@ use spanlab_modal::{Excitation, ModalResult, Mode, SingularSpectrum, mac};
 use crate::detect::{invert_split, logistic};
 use crate::drift::{StructureSignals, pair_drift};
 use crate::merged_pair::{Decline, MergedPairFit, fit_merged_pair};
-use crate::two_dof::{PairPoles, TwoDof, den_hartog, invert_pair, structure_accelerance};
+use crate::two_dof::{
+    PairPoles, TwoDof, den_hartog, invert_pair, single_mode_shape, structure_accelerance,
+};
 
 /// Every threshold and scale of the blind detector, in one place.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -677,16 +679,12 @@ fn trough_llr(
 /// single mode's acceleration response |H|² = r⁴/((1 − r²)² + (2ξr)²), r = f/f_m, scaled to
 /// the spectrum's peak at it ([`amplitude_at`]), the powers added.
 fn mode_skirts(sp: &SingularSpectrum, modes: &[(f64, f64)], f_hz: f64) -> f64 {
-    let shape = |f: f64, fm: f64, xi: f64| {
-        let r = f / fm;
-        r.powi(4) / ((1.0 - r * r).powi(2) + (2.0 * xi * r).powi(2))
-    };
     modes
         .iter()
         .filter(|(fm, xi)| *fm > 0.0 && *xi > 0.0)
         .filter_map(|&(fm, xi)| {
             let peak = amplitude_at(sp, fm)?.powi(2);
-            Some(peak * shape(f_hz, fm, xi) / shape(fm, fm, xi))
+            Some(peak * single_mode_shape(f_hz / fm, xi) / single_mode_shape(1.0, xi))
         })
         .sum()
 }
@@ -706,7 +704,7 @@ fn noise_floor(sp: &SingularSpectrum, (lo, hi): (f64, f64), quantile: f64) -> Op
         return None;
     }
     v.sort_by(f64::total_cmp);
-    Some(v[((v.len() - 1) as f64 * quantile.clamp(0.0, 1.0)).round() as usize])
+    Some(percentile(&v, quantile.clamp(0.0, 1.0)))
 }
 
 fn candidate(

@@ -14,6 +14,7 @@ use spanlab_signal::{WelchConfig, welch};
 
 use crate::analysis::ChannelAnalysis;
 use crate::blind::{Estimate, F0Prior, TmdDecision};
+use crate::two_dof::single_mode_shape;
 
 /// The schema of the record-level table (in the Parquet metadata key `spanlab.schema`).
 pub const RECORD_SCHEMA: &str = "spanlab.record-features/5";
@@ -309,7 +310,7 @@ fn single_mode_fit(f: &[f64], s: &[f64], peak_hz: f64) -> Option<SingleMode> {
         for j in 0..=40 {
             let xi = 0.001 * 300f64.powf(j as f64 / 40.0);
             for (gk, &fk) in g.iter_mut().zip(f) {
-                *gk = lone_mode_shape(fk / fn_hz, xi);
+                *gk = single_mode_shape(fk / fn_hz, xi);
             }
             // Minimise Σ ((A g + N − S)/S)²: normal equations in (A, N).
             let (mut gg, mut gn, mut nn, mut gs, mut ns) = (0.0, 0.0, 0.0, 0.0, 0.0);
@@ -360,12 +361,6 @@ fn single_mode_fit(f: &[f64], s: &[f64], peak_hz: f64) -> Option<SingleMode> {
         }
     }
     best.map(|(_, _, m)| m)
-}
-
-/// A lone mode's acceleration response squared under white force, r⁴/((1 − r²)² + (2ξr)²),
-/// at r = f/f_n.
-fn lone_mode_shape(r: f64, xi: f64) -> f64 {
-    r.powi(4) / ((1.0 - r * r).powi(2) + (2.0 * xi * r).powi(2))
 }
 
 fn value(e: &Option<Estimate>) -> Cell {
@@ -545,7 +540,7 @@ mod tests {
 
     fn single_mode(f: &[f64], fn_hz: f64, xi: f64) -> Vec<f64> {
         f.iter()
-            .map(|&fk| lone_mode_shape(fk / fn_hz, xi))
+            .map(|&fk| single_mode_shape(fk / fn_hz, xi))
             .collect()
     }
 

@@ -196,6 +196,13 @@ pub fn invert_pair(p: &PairPoles, xi_s: f64) -> Option<TwoDof> {
     })
 }
 
+/// A single mode's acceleration response squared under white force,
+/// r⁴/((1 − r²)² + (2ξr)²), at r = f/f_n (1/(2ξ)² at resonance): a lone mode's spectrum
+/// shape, and a natural mode's skirt.
+pub(crate) fn single_mode_shape(r: f64, xi: f64) -> f64 {
+    r.powi(4) / ((1.0 - r * r).powi(2) + (2.0 * xi * r).powi(2))
+}
+
 /// The structure's accelerance |A(f)| (acceleration over force, per unit modal mass) of
 /// the two-DOF system at `f_hz`: the spectrum shape a pair shows at the structure's
 /// stations, with its anti-resonance at f_t.
