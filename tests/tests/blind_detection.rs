@@ -230,6 +230,7 @@ fn the_calibration_fit_recovers_a_known_logistic() {
                 mass_ratio: None,
                 truth: None,
                 evidence: Vec::new(),
+                spectrum_bound: None,
             }
         })
         .collect();

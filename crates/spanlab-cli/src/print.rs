@@ -372,6 +372,36 @@ pub fn detection_set(
         pct(rep.f_tmd_median_abs_error),
         pct(rep.mass_ratio_median_abs_error)
     );
+    out!(
+        "ambient records, 2-3 stations, by the merged-pair statistic on their expected \
+         spectrum (> 0: the spectrum's shape shows the TMD; on record: the record's own \
+         statistic at that peak > 0):"
+    );
+    out!(
+        "{:<10} {:>8} {:>9} {:>10} {:>8} {:>9} {:>8} {:>10}",
+        "family",
+        "records",
+        "stat > 0",
+        "on record",
+        "correct",
+        "stat <= 0",
+        "correct",
+        "median"
+    );
+    for b in &rep.spectrum_bound {
+        out!(
+            "{:<10} {:>8} {:>9} {:>10} {:>8} {:>9} {:>8} {:>10}",
+            b.family,
+            b.records,
+            b.positive,
+            b.positive_on_record,
+            b.positive_correct,
+            b.not_positive,
+            b.not_positive_correct,
+            b.median_statistic
+                .map_or("-".to_string(), |v| format!("{v:.1}"))
+        );
+    }
     Ok(())
 }
 

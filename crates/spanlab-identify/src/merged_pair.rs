@@ -72,6 +72,8 @@ pub struct MergedPairFit {
     /// ln L(pair) − ln L(single mode) less the Schwarz penalty of the pair's 3 further
     /// parameters.
     pub statistic: f64,
+    /// ln L(pair) − ln L(single mode) before the penalty.
+    pub gain: f64,
     /// The fitted structure + TMD.
     pub sys: TwoDof,
     /// The fitted single mode's frequency, Hz.
@@ -530,7 +532,8 @@ pub fn fit_merged_pair(
     let sys = pair.system(&u1);
     // A fitted pair with an overdamped (real) root is not two modes merged into one peak.
     let poles = sys.poles().ok_or(Decline::Overdamped)?;
-    let statistic = (nll0 - nll1) - 1.5 * (n as f64).ln();
+    let gain = nll0 - nll1;
+    let statistic = gain - 1.5 * (n as f64).ln();
     let mac = (stations >= 2)
         .then(|| {
             Some(mac(
@@ -541,6 +544,7 @@ pub fn fit_merged_pair(
         .flatten();
     Ok(MergedPairFit {
         statistic,
+        gain,
         sys,
         single_hz,
         single_damping,

@@ -43,11 +43,20 @@ pub fn receptance(
     phi_in: &[f64],
     phi_out: &[f64],
 ) -> Result<C64, ModelError> {
-    let n = system.n_dof();
-    let mut b = vec![0.0; n];
-    b[..phi_in.len()].copy_from_slice(phi_in);
-    let q = harmonic_response(system, 2.0 * std::f64::consts::PI * f_hz, &b)?;
+    let q = harmonic_response(
+        system,
+        2.0 * std::f64::consts::PI * f_hz,
+        &point_force(system, phi_in),
+    )?;
     Ok(phi_out.iter().zip(&q).map(|(p, x)| x * *p).sum())
+}
+
+/// The generalised force (all degrees of freedom) of a unit force at the point with mode
+/// shapes `phi_in`: the shapes on the modes, 0 on the TMDs.
+fn point_force(system: &System, phi_in: &[f64]) -> Vec<f64> {
+    let mut b = vec![0.0; system.n_dof()];
+    b[..phi_in.len()].copy_from_slice(phi_in);
+    b
 }
 
 /// The accelerance (m/s² per N) between two points at `f_hz`: −ω² times the receptance.
@@ -70,22 +79,38 @@ pub fn ambient_acceleration_psd(
     f_hz: f64,
     phi_out: &[f64],
 ) -> Result<f64, ModelError> {
+    Ok(ambient_acceleration_csd(system, ambient, f_hz, &[phi_out])?[(0, 0)].re)
+}
+
+/// The one-sided cross-spectral matrix (m²/s⁴/Hz) at `f_hz` of the accelerations of the
+/// points with shapes `phis_out` under the system's ambient forces, G_yy = H G_FF Hᴴ:
+/// entry (i, j) is Σ_pq H_ip G_pq H_jq*, with G_pq as in [`ambient_acceleration_psd`]
+/// (Hermitian; its diagonal the points' PSDs).
+pub fn ambient_acceleration_csd(
+    system: &System,
+    ambient: &crate::excitation::Ambient,
+    f_hz: f64,
+    phis_out: &[&[f64]],
+) -> Result<DMatrix<C64>, ModelError> {
+    let l = phis_out.len();
     let g = ambient.psd_at(f_hz);
     if g == 0.0 {
-        return Ok(0.0);
+        return Ok(DMatrix::zeros(l, l));
     }
     let cols = &system.forcing.input.ambient_cols;
-    let h: Vec<C64> = cols
-        .iter()
-        .map(|&c| accelerance(system, f_hz, &system.forcing.points[c].phi, phi_out))
-        .collect::<Result<_, _>>()?;
-    let rho = ambient.correlation;
-    let mut s = 0.0;
-    for (p, hp) in h.iter().enumerate() {
-        for (q, hq) in h.iter().enumerate() {
-            let gpq = if p == q { g } else { rho * g };
-            s += (hp * hq.conj()).re * gpq;
+    // h[(i, p)]: the accelerance from force p to point i, −ω² Σ_k φ_k(i) q̂_k.
+    let w = 2.0 * std::f64::consts::PI * f_hz;
+    let mut h = DMatrix::<C64>::zeros(l, cols.len());
+    for (p, &c) in cols.iter().enumerate() {
+        let b = point_force(system, &system.forcing.points[c].phi);
+        let q = harmonic_response(system, w, &b)?;
+        for (i, phi) in phis_out.iter().enumerate() {
+            h[(i, p)] = phi.iter().zip(&q).map(|(a, x)| x * *a).sum::<C64>() * (-w * w);
         }
     }
-    Ok(s)
+    let rho = ambient.correlation;
+    let gff = DMatrix::<C64>::from_fn(cols.len(), cols.len(), |p, q| {
+        C64::new(if p == q { g } else { rho * g }, 0.0)
+    });
+    Ok(&h * gff * h.adjoint())
 }

@@ -224,3 +224,55 @@ fn a_channels_only_response_has_the_full_responses_channels() {
     assert!(lean.forces.iter().all(|f| f.force_n.is_empty()));
     assert!(!full.forces[0].force_n.is_empty());
 }
+
+#[test]
+fn the_stations_cross_spectra_are_the_accelerances_force_by_force() {
+    use spanlab_model::System;
+    use spanlab_model::frf::{C64, accelerance, ambient_acceleration_csd};
+    use spanlab_model::validation::field::field_ambient;
+    // The paper's beam with its TMD, two stations, forces at 1.4 and 4.1 m with ρ = 0.3.
+    let mut s = field_beam(true, 10.0);
+    s.ambient = field_ambient(3);
+    let sys = System::new(&s).expect("system");
+    let stations: Vec<Vec<f64>> = [1.2, 2.9].iter().map(|&x| sys.modes.phi_at(x)).collect();
+    let outs: Vec<&[f64]> = stations.iter().map(Vec::as_slice).collect();
+    let forces: Vec<Vec<f64>> = s
+        .ambient
+        .positions_m
+        .iter()
+        .map(|&x| sys.modes.phi_at(x))
+        .collect();
+    let g = s.ambient.psd_n2_per_hz;
+    let rho = s.ambient.correlation;
+    for f in [3.0, 7.1, 9.8, 10.5, 14.0, 38.9] {
+        let csd = ambient_acceleration_csd(&sys, &s.ambient, f, &outs).expect("csd");
+        // The naive sum over force pairs of the point-to-point accelerances.
+        for i in 0..2 {
+            for j in 0..2 {
+                let mut want = C64::new(0.0, 0.0);
+                for (p, fp) in forces.iter().enumerate() {
+                    for (q, fq) in forces.iter().enumerate() {
+                        let hp = accelerance(&sys, f, fp, &stations[i]).expect("H");
+                        let hq = accelerance(&sys, f, fq, &stations[j]).expect("H");
+                        want += hp * hq.conj() * if p == q { g } else { rho * g };
+                    }
+                }
+                let got = csd[(i, j)];
+                assert!(
+                    (got - want).norm() <= 1e-9 * want.norm().max(1e-30),
+                    "{f} Hz ({i}, {j}): {got} against {want}"
+                );
+            }
+        }
+    }
+    // Outside the forces' band (2-40 Hz) nothing moves; with one force the two stations are
+    // fully coherent, |G12|² = G11 G22.
+    let quiet = ambient_acceleration_csd(&sys, &s.ambient, 45.0, &outs).expect("csd");
+    assert!(quiet.iter().all(|v| v.norm() == 0.0));
+    let mut one = s.clone();
+    one.ambient.positions_m.truncate(1);
+    let sys1 = System::new(&one).expect("system");
+    let c = ambient_acceleration_csd(&sys1, &one.ambient, 9.0, &outs).expect("csd");
+    let coherence = c[(0, 1)].norm_sqr() / (c[(0, 0)].re * c[(1, 1)].re);
+    assert!((coherence - 1.0).abs() < 1e-9, "{coherence}");
+}

@@ -1,7 +1,8 @@
 //! The labelled development set of the blind TMD decision: a spec (`datasets/tmd-detection.toml`)
 //! that spanlab draws records from (seeded, never stored), the decision on each, and the
 //! report: accuracy by family, the probability's calibration (expected calibration error
-//! and a reliability table) and the estimates' errors on detected TMDs.
+//! and a reliability table), the estimates' errors on detected TMDs, and on ambient records
+//! what their expected spectrum could show ([`crate::detectability`]).
 //!
 //! Ambient and hammer records are of a modal structure: a first bending mode at f1
 //! (sin πx at each point, modal mass 1000 kg), a higher bending mode, and for the
@@ -25,6 +26,7 @@ use spanlab_signal::SensorModel;
 use crate::analysis::{analyse, identify};
 use crate::analyze::{measured_run, run_identify};
 use crate::config::WorkspaceConfig;
+use crate::detectability::{SpectrumBound, expected_spectrum_bound};
 use crate::error::{Result, invalid};
 use crate::sweep::measure;
 
@@ -187,6 +189,9 @@ pub struct Outcome {
     pub truth: Option<TmdTruth>,
     /// The decision's tests and what each said.
     pub evidence: Vec<Evidence>,
+    /// On an ambient record, the `merged-pair` test on its expected spectrum
+    /// ([`crate::detectability`]): what the spectrum's shape could tell at best.
+    pub spectrum_bound: Option<SpectrumBound>,
 }
 
 fn uniform(rng: &mut ChaCha8Rng, [lo, hi]: [f64; 2]) -> f64 {
@@ -600,6 +605,10 @@ pub fn decide_case(cfg: &WorkspaceConfig, case: &Case) -> Result<Outcome> {
     analyse(cfg, &mut run)?;
     identify(cfg, &mut run, false)?;
     let d = run.tmd.expect("identify sets the decision");
+    let spectrum_bound = match &run.decision_modes {
+        Some(modal) => expected_spectrum_bound(case, modal, &cfg.detection_criteria())?,
+        None => None,
+    };
     Ok(Outcome {
         id: case.id.clone(),
         family: case.family.clone(),
@@ -611,6 +620,7 @@ pub fn decide_case(cfg: &WorkspaceConfig, case: &Case) -> Result<Outcome> {
         mass_ratio: d.modal_mass_ratio.map(|e| e.value),
         truth: case.truth,
         evidence: d.evidence,
+        spectrum_bound,
     })
 }
 
@@ -681,6 +691,29 @@ pub struct ReliabilityBin {
     pub observed: f64,
 }
 
+/// One row of the spectrum bound's table: ambient records of a family with 2–3 stations,
+/// split by whether the `merged-pair` statistic on their expected spectrum is positive
+/// ([`crate::detectability`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BoundRow {
+    /// The TMD family (`bare` for none).
+    pub family: String,
+    /// Records.
+    pub records: usize,
+    /// Records whose expected spectrum gives a positive statistic.
+    pub positive: usize,
+    /// Of those, the records whose own spectrum gives a positive statistic at the same peak.
+    pub positive_on_record: usize,
+    /// Of those, decided right.
+    pub positive_correct: usize,
+    /// Records where it is ≤ 0 or the test declined.
+    pub not_positive: usize,
+    /// Of those, decided right.
+    pub not_positive_correct: usize,
+    /// The median statistic over the records where the test ran.
+    pub median_statistic: Option<f64>,
+}
+
 /// The report on a draw.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct DetectionReport {
@@ -700,6 +733,8 @@ pub struct DetectionReport {
     pub mass_ratio_median_abs_error: Option<f64>,
     /// Detected TMD records with estimates.
     pub estimated: usize,
+    /// The spectrum bound by TMD family (ambient records, 2–3 stations).
+    pub spectrum_bound: Vec<BoundRow>,
 }
 
 fn median(mut v: Vec<f64>) -> Option<f64> {
@@ -813,5 +848,31 @@ pub fn report(outcomes: &[Outcome], (a, b): (f64, f64)) -> DetectionReport {
                 .collect(),
         ),
         estimated: detected.len(),
+        spectrum_bound: ["light", "optimal", "detuned", "as-built", "bare"]
+            .iter()
+            .map(|t| {
+                let sel: Vec<(&Outcome, &SpectrumBound)> = outcomes
+                    .iter()
+                    .filter(|o| o.family.tmd == *t && o.family.stations >= 2)
+                    .filter_map(|o| o.spectrum_bound.as_ref().map(|b| (o, b)))
+                    .collect();
+                let (pos, neg): (Vec<_>, Vec<_>) = sel
+                    .iter()
+                    .partition(|(_, b)| b.statistic.is_some_and(|v| v > 0.0));
+                BoundRow {
+                    family: t.to_string(),
+                    records: sel.len(),
+                    positive: pos.len(),
+                    positive_on_record: pos
+                        .iter()
+                        .filter(|(_, b)| b.record_statistic.is_some_and(|v| v > 0.0))
+                        .count(),
+                    positive_correct: pos.iter().filter(|(o, _)| right(o)).count(),
+                    not_positive: neg.len(),
+                    not_positive_correct: neg.iter().filter(|(o, _)| right(o)).count(),
+                    median_statistic: median(sel.iter().filter_map(|(_, b)| b.statistic).collect()),
+                }
+            })
+            .collect(),
     }
 }

@@ -20,6 +20,7 @@ pub mod analysis;
 pub mod analyze;
 pub mod config;
 pub mod dataset;
+pub mod detectability;
 pub mod detection;
 pub mod detection_set;
 pub mod error;
