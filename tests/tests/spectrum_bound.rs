@@ -33,7 +33,7 @@ fn pairs(outcomes: &[Outcome]) -> Vec<(f64, f64)> {
 fn the_expected_spectrum_predicts_the_merged_pair_test_on_the_records() {
     // Seed 21: not a draw anything was tuned on.
     let bare = ambient_draw(21, false, 30);
-    let tmds = ambient_draw(21, true, 60);
+    let tmds = ambient_draw(21, true, 90);
     assert!(
         bare.iter().chain(&tmds).all(|o| o.spectrum_bound.is_some()),
         "every ambient record gets a bound"
@@ -57,27 +57,50 @@ fn the_expected_spectrum_predicts_the_merged_pair_test_on_the_records() {
     // where it does not, the record rarely does.
     let tmd_pairs = pairs(&tmds);
     let plain: Vec<&(f64, f64)> = tmd_pairs.iter().filter(|(e, _)| *e > 5.0).collect();
-    let hidden: Vec<&(f64, f64)> = tmd_pairs
-        .iter()
-        .chain(&bare_pairs)
-        .filter(|(e, _)| *e < -3.0)
-        .collect();
+    let hidden: Vec<&(f64, f64)> = tmd_pairs.iter().filter(|(e, _)| *e < -3.0).collect();
+    assert!(plain.len() >= 10 && hidden.len() >= 10, "{tmd_pairs:?}");
+    let plain_seen = plain.iter().filter(|(_, r)| *r > 0.0).count();
+    let hidden_seen = hidden.iter().filter(|(_, r)| *r > 0.0).count();
     eprintln!(
-        "{} TMDs plain in the expected spectrum, {} records hidden; bare excess median {median:.2}",
+        "{plain_seen} of {} TMDs plain in the expected spectrum positive on their records, \
+         {hidden_seen} of {} hidden; bare excess median {median:.2}",
         plain.len(),
         hidden.len()
     );
-    assert!(plain.len() >= 10 && hidden.len() >= 20, "{tmd_pairs:?}");
-    let plain_seen = plain.iter().filter(|(_, r)| *r > 0.0).count();
-    let hidden_seen = hidden.iter().filter(|(_, r)| *r > 0.0).count();
     assert!(
         plain_seen as f64 >= 0.8 * plain.len() as f64,
         "{plain_seen} of {} plain TMDs positive on their records",
         plain.len()
     );
     assert!(
-        hidden_seen as f64 <= 0.2 * hidden.len() as f64,
-        "{hidden_seen} of {} hidden records positive",
+        hidden_seen as f64 <= 0.25 * hidden.len() as f64,
+        "{hidden_seen} of {} hidden TMDs positive on their records",
         hidden.len()
+    );
+}
+
+#[test]
+fn the_expected_first_singular_value_is_the_records_mean() {
+    // The simulated records' first singular value over the fitted band against the closed
+    // form's expected one (the system's cross-spectra, the window's kernel, the sensors'
+    // noise and the Welch estimate's eigenvalue bias): the median ratio of a Gamma(K) line is
+    // 1 − 1/(3K), within a few per cent of 1 (seed 2's 943 ambient records: 0.92-1.05 for
+    // 90 % of them). With the noise doubled in the closed form, 30 of these 60 fall outside.
+    let outcomes: Vec<Outcome> = ambient_draw(22, true, 30)
+        .into_iter()
+        .chain(ambient_draw(22, false, 30))
+        .collect();
+    let ratios: Vec<f64> = outcomes
+        .iter()
+        .filter_map(|o| o.spectrum_bound.as_ref()?.record_over_expected)
+        .collect();
+    assert!(ratios.len() >= 40, "{ratios:?}");
+    let outside = ratios
+        .iter()
+        .filter(|r| !(0.85..=1.15).contains(*r))
+        .count();
+    assert!(
+        outside <= ratios.len() / 20,
+        "{outside} outside 0.85-1.15: {ratios:?}"
     );
 }

@@ -50,7 +50,7 @@ use spanlab_modal::{Excitation, ModalResult, Mode, SingularSpectrum, mac};
 
 use crate::detect::{invert_split, logistic};
 use crate::drift::{StructureSignals, pair_drift};
-use crate::merged_pair::{Decline, MergedPairFit, fit_merged_pair};
+use crate::merged_pair::{Decline, MergedPairFit, band_short_of_neighbours, fit_merged_pair};
 use crate::two_dof::{
     PairPoles, TwoDof, den_hartog, invert_pair, single_mode_shape, structure_accelerance,
 };
@@ -1234,16 +1234,8 @@ fn merged_test(
     c: &DetectionCriteria,
 ) -> Result<MergedTest, Decline> {
     let f_hz = m.frequency_hz;
-    let below = modes
-        .iter()
-        .map(|u| u.frequency_hz)
-        .filter(|&g| g < f_hz)
-        .fold(band_hz.0, |a, g| a.max((g * f_hz).sqrt()));
-    let above = modes
-        .iter()
-        .map(|u| u.frequency_hz)
-        .filter(|&g| g > f_hz)
-        .fold(band_hz.1, |a, g| a.min((g * f_hz).sqrt()));
+    let (below, above) =
+        band_short_of_neighbours(f_hz, modes.iter().map(|u| u.frequency_hz), band_hz);
     // With one station the fit's shape check is not available: its lines weigh as the
     // noise floor's.
     let degrees = (excitation == Excitation::FreeDecay).then_some(if stations >= 2 {

@@ -72,7 +72,7 @@ pub struct MergedPairFit {
     /// ln L(pair) − ln L(single mode) less the Schwarz penalty of the pair's 3 further
     /// parameters.
     pub statistic: f64,
-    /// ln L(pair) − ln L(single mode) before the penalty.
+    /// ln L(pair) − ln L(single mode) before the Schwarz penalty, nats.
     pub gain: f64,
     /// The fitted structure + TMD.
     pub sys: TwoDof,
@@ -398,6 +398,23 @@ where
     let best = state.get_best_param()?.clone();
     let c = state.get_best_cost();
     c.is_finite().then_some((best, c))
+}
+
+/// The band a lone mode at `f_hz` is fitted over: `band_hz`, stopped at the geometric
+/// mean of `f_hz` and each neighbouring mode's frequency (`neighbours_hz`), so that no
+/// neighbour's peak is read as part of the mode's.
+pub fn band_short_of_neighbours(
+    f_hz: f64,
+    neighbours_hz: impl IntoIterator<Item = f64>,
+    band_hz: (f64, f64),
+) -> (f64, f64) {
+    neighbours_hz
+        .into_iter()
+        .fold(band_hz, |(lo, hi), g| match g.partial_cmp(&f_hz) {
+            Some(std::cmp::Ordering::Less) => (lo.max((g * f_hz).sqrt()), hi),
+            Some(std::cmp::Ordering::Greater) => (lo, hi.min((g * f_hz).sqrt())),
+            _ => (lo, hi),
+        })
 }
 
 /// Fits a single mode and a merged pair to the first singular value of `s` within

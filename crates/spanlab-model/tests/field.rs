@@ -227,6 +227,8 @@ fn a_channels_only_response_has_the_full_responses_channels() {
 
 #[test]
 fn the_stations_cross_spectra_are_the_accelerances_force_by_force() {
+    // The matrix assembly (H G_FF Hᴴ, its conjugation and the forces' correlation) against
+    // the point-to-point accelerances; the FRF itself against the bare beam's modal sum.
     use spanlab_model::System;
     use spanlab_model::frf::{C64, accelerance, ambient_acceleration_csd};
     use spanlab_model::validation::field::field_ambient;
@@ -261,6 +263,47 @@ fn the_stations_cross_spectra_are_the_accelerances_force_by_force() {
                 assert!(
                     (got - want).norm() <= 1e-9 * want.norm().max(1e-30),
                     "{f} Hz ({i}, {j}): {got} against {want}"
+                );
+            }
+        }
+    }
+    // The bare beam against the modal sum, independent of the system's matrices and their
+    // solve: H(x, p) = −ω² Σ_k φ_k(x) φ_k(p) / (M_k (ω_k² − ω² + 2i ξ_k ω_k ω)), with the
+    // beam's sine modes and modal masses M_k = m L / 2.
+    let mut bare = field_beam(false, 10.0);
+    bare.ambient = field_ambient(3);
+    let sys0 = System::new(&bare).expect("system");
+    let modal_mass_kg = bare.beam.mass_kg() / 2.0;
+    let h = |f: f64, x: f64, p: f64| {
+        let w = 2.0 * std::f64::consts::PI * f;
+        let l = bare.beam.length_m;
+        sys0.modes
+            .omega_rad_per_s()
+            .iter()
+            .zip(sys0.modes.damping_ratios())
+            .enumerate()
+            .map(|(k, (wk, xk))| {
+                let n = (k + 1) as f64 * std::f64::consts::PI / l;
+                let num = -w * w * (n * x).sin() * (n * p).sin();
+                C64::new(num, 0.0) / (C64::new(wk * wk - w * w, 2.0 * xk * wk * w) * modal_mass_kg)
+            })
+            .sum::<C64>()
+    };
+    for f in [4.0, 9.8, 21.0, 39.0] {
+        let csd = ambient_acceleration_csd(&sys0, &bare.ambient, f, &outs).expect("csd");
+        for (i, xi) in [1.2, 2.9].iter().enumerate() {
+            for (j, xj) in [1.2, 2.9].iter().enumerate() {
+                let mut want = C64::new(0.0, 0.0);
+                for p in &bare.ambient.positions_m {
+                    for q in &bare.ambient.positions_m {
+                        let gpq = if p == q { g } else { rho * g };
+                        want += h(f, *xi, *p) * h(f, *xj, *q).conj() * gpq;
+                    }
+                }
+                let got = csd[(i, j)];
+                assert!(
+                    (got - want).norm() <= 1e-6 * want.norm(),
+                    "bare, {f} Hz ({i}, {j}): {got} against the modal sum {want}"
                 );
             }
         }

@@ -106,6 +106,12 @@ impl SensorModel {
         self.noise_density_g_per_sqrt_hz * G_M_PER_S2 * (self.sample_rate_hz / 2.0).sqrt()
     }
 
+    /// One-sided noise PSD in m²/s⁴/Hz: (density·g)², white up to the output's Nyquist
+    /// frequency (the noise is added after the anti-alias filter).
+    pub fn noise_psd_m2_per_s4_per_hz(&self) -> f64 {
+        (self.noise_density_g_per_sqrt_hz * G_M_PER_S2).powi(2)
+    }
+
     /// Quantisation step in m/s².
     pub fn lsb_m_per_s2(&self) -> f64 {
         2.0 * self.range_g * G_M_PER_S2 / 2f64.powi(self.resolution_bits as i32)

@@ -1,63 +1,98 @@
 //! What an ambient record's spectrum could tell at best: the blind decision's `merged-pair`
-//! statistic ([`spanlab_identify::merged_pair`]) on the record's *expected* first singular
-//! value instead of its Welch estimate.
+//! fit ([`spanlab_identify::merged_pair`]) on the record's *expected* first singular value
+//! instead of its Welch estimate.
 //!
 //! The expected cross-spectral matrix at the stations is the closed form H G_FF Hᴴ of the
 //! drawn system ([`spanlab_model::frf::ambient_acceleration_csd`]) smoothed by the Welch
 //! window's kernel |W(ν)|² (Hann, the record's segment length), plus the sensors' white
-//! noise on its diagonal. Its first eigenvalue is read at the record's own lines, with the
-//! record's own degrees of freedom (its segments' effective number), and fitted as the test
-//! fits a lone mode: about the expected spectrum's peak near the first mode, inside the band
-//! the drawn structure's other modes leave. Whittle's log-likelihood is linear in the data,
-//! so each model's log-likelihood on the expected spectrum is its expected log-likelihood on
-//! the record, and the statistic is what the test reads on average, at a perfectly
-//! identified mode, without the scatter of the estimate. A TMD whose statistic is ≤ 0 there
-//! leaves its mode's spectrum as one mode's: the shape test cannot find it on any draw but
-//! by chance. (The first eigenvalue of the expected matrix is a little below the expected
-//! first eigenvalue of the estimate where noise dominates: the bound ignores that bias.)
+//! noise on its diagonal. A Welch estimate of it averages K segments, so at each line it is
+//! a complex Wishart matrix with K degrees of freedom about that matrix, and its first
+//! eigenvalue is biased upwards where no single direction dominates (on a noise-only line by
+//! 23 and 41 % at K = 23 with 2 and 3 stations, 44 and 82 % at K = 6): the expected first
+//! singular value is that Wishart's expected first eigenvalue (a seeded Monte Carlo
+//! average; exact with one station). Where the fitted band stands well above the noise, as
+//! on the development set's records, that bias changes little. It is read at the record's own lines, with the record's own degrees of freedom
+//! (its segments' effective number), and fitted as the test fits a lone mode: about the
+//! expected spectrum's peak near the first mode, inside the band the drawn structure's other
+//! modes leave.
+//!
+//! Whittle's log-likelihood is linear in the data, so each model's log-likelihood on the
+//! expected spectrum is its expected log-likelihood on the record, and the fit's gain there
+//! is what the spectrum's shape tells on average at a perfectly identified mode, without the
+//! scatter of the estimate. The same fit on the record's own spectrum at that peak and band
+//! scatters about it, by the fitted pair's bonus of its three further parameters (about
+//! χ²₃/2 on a bare span: the single mode is the pair's limit of no TMD, just outside its
+//! mass range, so the χ² is a guide, not exact; and one line per resolution cell overstates
+//! the lines' independence, since neighbouring Hann cells correlate: on the development set
+//! the bonus is spread 1.3–1.9 times wider).
 
 use nalgebra::DMatrix;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
 use serde::Serialize;
 use spanlab_identify::DetectionCriteria;
-use spanlab_identify::merged_pair::fit_merged_pair;
-use spanlab_modal::{ModalResult, SingularSpectrum};
+use spanlab_identify::merged_pair::{band_short_of_neighbours, fit_merged_pair};
+use spanlab_modal::{Excitation, ModalResult, SingularSpectrum};
 use spanlab_model::System;
 use spanlab_model::frf::{C64, ambient_acceleration_csd};
-use spanlab_signal::sensor::G_M_PER_S2;
+use spanlab_signal::Window;
 
 use crate::detection_set::Case;
 use crate::error::{Result, invalid};
 
-/// Points of the window kernel's grid per resolution cell.
+/// Points of the window kernel's grid per resolution cell (a multiple of every padding the
+/// spectra use: 1, 2, 4, 8).
 const KERNEL_STEPS_PER_CELL: usize = 16;
 
 /// The kernel's half-width in resolution cells: Hann's |W|² beyond four cells from its
-/// centre holds less than 1e-4 of its integral.
+/// centre holds about 1e-5 of its integral.
 const KERNEL_HALF_WIDTH_CELLS: usize = 4;
 
-/// The expected spectrum's `merged-pair` test on one ambient record.
+/// Segments drawn per line, over all Monte Carlo draws of the Welch estimate, for its
+/// expected first eigenvalue (the draws: this over the record's segments, 8 to 48; the
+/// mean's relative scatter about 1/√this, 6 %).
+const WISHART_SEGMENTS: usize = 288;
+
+/// The expected spectrum's `merged-pair` fit on one ambient record.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SpectrumBound {
-    /// The test's statistic on the expected spectrum (None: it declined): the gain less
-    /// the Schwarz penalty 1.5 ln n.
+    /// The fit's statistic on the expected spectrum (None: it declined): the gain less the
+    /// Schwarz penalty 1.5 ln n.
     pub statistic: Option<f64>,
-    /// The pair's log-likelihood gain over the single mode on the expected spectrum,
-    /// before the penalty: the expected log-likelihood ratio of the best-fitting pair
-    /// against the best-fitting single mode (a Kullback–Leibler divergence, nats).
+    /// The pair's log-likelihood gain over the single mode on the expected spectrum, before
+    /// the penalty, nats: the expected gain on the record.
     pub gain: Option<f64>,
-    /// Lines fitted.
+    /// Lines fitted (0: declined).
     pub lines: usize,
-    /// The best-fitting single mode's damping ratio on the expected spectrum: the
-    /// damping a bare span would need to look like the record (None: declined).
+    /// The best-fitting single mode's damping ratio on the expected spectrum: the damping a
+    /// bare span would need to look like the record.
     pub single_damping_ratio: Option<f64>,
-    /// Why it declined.
+    /// Why it declined, or why there is no bound.
     pub declined: Option<String>,
-    /// The expected spectrum's peak the test was centred on, Hz.
+    /// The expected spectrum's peak the fit was centred on, Hz (0: none found).
     pub f_mode_hz: f64,
-    /// The same test on the record's own spectrum, about the same peak over the same lines
-    /// (None: it declined there): it scatters about `statistic` plus the fit's bonus of its
-    /// three further parameters (a χ²₃/2 variable, mean 1.5, under a bare span).
+    /// The same fit's statistic on the record's own spectrum, about the same peak over the
+    /// same band (None: it declined there).
     pub record_statistic: Option<f64>,
+    /// The median over the fitted band's lines of the record's first singular value over
+    /// the expected one: about 1 − 1/(3K) for a Welch estimate of K segments.
+    pub record_over_expected: Option<f64>,
+}
+
+impl SpectrumBound {
+    fn declined(why: impl Into<String>, f_mode_hz: f64) -> Self {
+        Self {
+            statistic: None,
+            gain: None,
+            lines: 0,
+            single_damping_ratio: None,
+            declined: Some(why.into()),
+            f_mode_hz,
+            record_statistic: None,
+            record_over_expected: None,
+        }
+    }
 }
 
 /// The Hann window's spectral kernel |W(ν)|², normalised to unit sum, at ν = m·cell /
@@ -65,15 +100,12 @@ pub struct SpectrumBound {
 /// samples (the cell fs/nperseg).
 fn hann_kernel(nperseg: usize) -> Vec<f64> {
     use std::f64::consts::PI;
-    let n = nperseg as f64;
+    let w = Window::Hann.coefficients(nperseg);
     let half = (KERNEL_HALF_WIDTH_CELLS * KERNEL_STEPS_PER_CELL) as i64;
-    let w: Vec<f64> = (0..nperseg)
-        .map(|k| 0.5 * (1.0 - (2.0 * PI * k as f64 / n).cos()))
-        .collect();
     let raw: Vec<f64> = (-half..=half)
         .map(|m| {
             // ν / fs in cycles per sample.
-            let nu = m as f64 / (KERNEL_STEPS_PER_CELL as f64 * n);
+            let nu = m as f64 / (KERNEL_STEPS_PER_CELL * nperseg) as f64;
             let (re, im) = w.iter().enumerate().fold((0.0, 0.0), |(re, im), (k, v)| {
                 let a = 2.0 * PI * nu * k as f64;
                 (re + v * a.cos(), im - v * a.sin())
@@ -93,17 +125,62 @@ fn first_eigenvalue(g: DMatrix<C64>) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// The `merged-pair` test on the expected spectrum of an ambient `case`, read at the lines
+/// E[λ₁] of the average of `k` outer products z zᴴ of complex Gaussian vectors with
+/// covariance `g` (a Welch estimate of `k` segments), over `draws` seeded draws; λ₁(g)
+/// itself for one channel, where the average is unbiased.
+fn expected_first_eigenvalue(
+    g: &DMatrix<C64>,
+    k: usize,
+    draws: usize,
+    rng: &mut ChaCha8Rng,
+) -> f64 {
+    let l = g.nrows();
+    if l == 1 {
+        return g[(0, 0)].re;
+    }
+    let Some(chol) = g.clone().cholesky() else {
+        return first_eigenvalue(g.clone());
+    };
+    let factor = chol.l();
+    let mut sum = 0.0;
+    for _ in 0..draws {
+        let mut avg = DMatrix::<C64>::zeros(l, l);
+        for _ in 0..k {
+            // E[z zᴴ] = I: real and imaginary parts of variance 1/2.
+            let z = nalgebra::DVector::<C64>::from_fn(l, |_, _| {
+                let (a, b): (f64, f64) = (StandardNormal.sample(rng), StandardNormal.sample(rng));
+                C64::new(a, b) * std::f64::consts::FRAC_1_SQRT_2
+            });
+            let y = &factor * z;
+            avg += &y * y.adjoint();
+        }
+        sum += first_eigenvalue(avg / C64::new(k as f64, 0.0));
+    }
+    sum / draws as f64
+}
+
+/// The `merged-pair` fit on the expected spectrum of an ambient `case`, read at the lines
 /// and degrees of freedom of `modal` (the record's decision modes); None for a record that
-/// is not ambient.
+/// is not drawn ambient. Where it cannot be formed (the record not read as ambient, no
+/// peak near f1, a model error), the bound says so in `declined`.
 pub fn expected_spectrum_bound(
     case: &Case,
     modal: &ModalResult,
     c: &DetectionCriteria,
-) -> Result<Option<SpectrumBound>> {
+) -> Option<SpectrumBound> {
     if case.family.excitation != "ambient" {
-        return Ok(None);
+        return None;
     }
+    if modal.excitation != Excitation::Ambient {
+        return Some(SpectrumBound::declined(
+            "the record was not read as ambient (the test fits another spectrum)",
+            0.0,
+        ));
+    }
+    Some(bound(case, modal, c).unwrap_or_else(|e| SpectrumBound::declined(e.to_string(), 0.0)))
+}
+
+fn bound(case: &Case, modal: &ModalResult, c: &DetectionCriteria) -> Result<SpectrumBound> {
     let scenario = &case.scenario;
     let system = System::new(scenario)?;
     let phis: Vec<Vec<f64>> = scenario
@@ -121,19 +198,19 @@ pub fn expected_spectrum_bound(
     let f1 = *f_modes
         .first()
         .ok_or_else(|| invalid(format!("{}: the structure has no mode", case.id)))?;
-    // The band the other modes leave, as the test cuts it at identified neighbours.
-    let below = f_modes
-        .iter()
-        .filter(|&&g| g < f1)
-        .fold(modal.band_hz.0, |a, g| a.max((g * f1).sqrt()));
-    let above = f_modes
-        .iter()
-        .filter(|&&g| g > f1)
-        .fold(modal.band_hz.1, |a, g| a.min((g * f1).sqrt()));
+    // The band the drawn structure's other modes leave (the test cuts it at the identified
+    // ones).
+    let (below, above) = band_short_of_neighbours(f1, f_modes[1..].iter().copied(), modal.band_hz);
     let sp = &modal.spectrum;
+    let step_hz = sp.resolution_hz / KERNEL_STEPS_PER_CELL as f64;
+    if !(step_hz.is_finite() && step_hz > 0.0 && sp.padding >= 1) {
+        return Ok(SpectrumBound::declined(
+            "the spectrum has no resolution",
+            0.0,
+        ));
+    }
     let lo = below.max(f1 / c.merged_band_ratio / c.merged_structure_ratio);
     let hi = above.min(f1 * c.merged_band_ratio * c.merged_structure_ratio);
-    let step_hz = sp.resolution_hz / KERNEL_STEPS_PER_CELL as f64;
     let half = (KERNEL_HALF_WIDTH_CELLS * KERNEL_STEPS_PER_CELL) as i64;
     let j0 = (lo / step_hz).floor() as i64 - half;
     let j1 = (hi / step_hz).ceil() as i64 + half;
@@ -141,43 +218,69 @@ pub fn expected_spectrum_bound(
         .map(|j| ambient_acceleration_csd(&system, &scenario.ambient, j as f64 * step_hz, &phis))
         .collect::<std::result::Result<_, _>>()?;
     let kernel = hann_kernel(sp.nperseg);
-    let noise_psd = (case.sensor.noise_density_g_per_sqrt_hz * G_M_PER_S2).powi(2);
+    let noise = C64::new(case.sensor.noise_psd_m2_per_s4_per_hz(), 0.0);
     let l = phis.len();
-    let s1: Vec<f64> = sp
-        .freqs_hz
-        .iter()
-        .map(|&f| {
-            if f < lo || f > hi {
+    let segments = (sp.effective_segments.round() as usize).max(1);
+    let draws = WISHART_SEGMENTS.div_ceil(segments).clamp(8, 48);
+    let mut rng = ChaCha8Rng::seed_from_u64(0x5bec_7a11);
+    // The fit reads one line per resolution cell, from the first.
+    let s1: Vec<f64> = (0..sp.freqs_hz.len())
+        .map(|k| {
+            let f = sp.freqs_hz[k];
+            if k % sp.padding != 0 || f < lo || f > hi {
                 return 0.0;
             }
             let centre = (f / step_hz).round() as i64 - j0;
-            let mut g = DMatrix::<C64>::identity(l, l) * C64::new(noise_psd, 0.0);
+            let mut g = DMatrix::<C64>::identity(l, l) * noise;
             for (m, w) in kernel.iter().enumerate() {
                 g += &grid[(centre + m as i64 - half) as usize] * C64::new(*w, 0.0);
             }
-            first_eigenvalue(g)
+            expected_first_eigenvalue(&g, segments, draws, &mut rng)
         })
         .collect();
-    // The peak near the first mode and its half-power width.
-    let near = |f: f64| f >= f1 / c.merged_structure_ratio && f <= f1 * c.merged_structure_ratio;
-    let Some(k_peak) = (0..s1.len())
-        .filter(|&k| near(sp.freqs_hz[k]) && s1[k] > 0.0)
-        .max_by(|&a, &b| s1[a].total_cmp(&s1[b]))
-    else {
-        return Ok(None);
+    // The peak near the first mode, a local maximum (not a neighbour's rising skirt at the
+    // window's edge), and its half-power width.
+    let near: Vec<usize> = (0..s1.len())
+        .filter(|&k| {
+            let f = sp.freqs_hz[k];
+            s1[k] > 0.0 && f >= f1 / c.merged_structure_ratio && f <= f1 * c.merged_structure_ratio
+        })
+        .collect();
+    let Some(&k_peak) = near.iter().max_by(|&&a, &&b| s1[a].total_cmp(&s1[b])) else {
+        return Ok(SpectrumBound::declined("no line near the first mode", 0.0));
     };
     let f_mode_hz = sp.freqs_hz[k_peak];
+    if Some(&k_peak) == near.first() || Some(&k_peak) == near.last() {
+        return Ok(SpectrumBound::declined(
+            "no peak near the first mode (the spectrum rises to the window's edge)",
+            f_mode_hz,
+        ));
+    }
+    let fit_lines: Vec<usize> = (0..s1.len()).filter(|&k| s1[k] > 0.0).collect();
     let half_power = |dir: i64| {
-        let mut k = k_peak as i64;
-        while k + dir >= 0
-            && ((k + dir) as usize) < s1.len()
-            && s1[(k + dir) as usize] > 0.5 * s1[k_peak]
+        let pos = fit_lines.iter().position(|&k| k == k_peak).unwrap_or(0) as i64;
+        let mut i = pos;
+        while i + dir >= 0
+            && ((i + dir) as usize) < fit_lines.len()
+            && s1[fit_lines[(i + dir) as usize]] > 0.5 * s1[k_peak]
         {
-            k += dir;
+            i += dir;
         }
-        sp.freqs_hz[k as usize]
+        sp.freqs_hz[fit_lines[i as usize]]
     };
     let xi_mode = ((half_power(1) - half_power(-1)) / (2.0 * f_mode_hz)).max(1e-3);
+    let record = sp.values.first();
+    let band = (
+        below.max(f_mode_hz / c.merged_band_ratio),
+        above.min(f_mode_hz * c.merged_band_ratio),
+    );
+    let mut ratios: Vec<f64> = fit_lines
+        .iter()
+        .filter(|&&k| (band.0..=band.1).contains(&sp.freqs_hz[k]))
+        .filter_map(|&k| record.map(|r| r[k] / s1[k]))
+        .collect();
+    ratios.sort_by(f64::total_cmp);
+    let record_over_expected = ratios.get(ratios.len() / 2).copied();
     let expected = SingularSpectrum {
         freqs_hz: sp.freqs_hz.clone(),
         values: vec![s1],
@@ -192,7 +295,7 @@ pub fn expected_spectrum_bound(
     let fit =
         |s: &SingularSpectrum| fit_merged_pair(s, f_mode_hz, xi_mode, (below, above), 1, None, c);
     let record_statistic = fit(sp).ok().map(|f| f.statistic);
-    Ok(Some(match fit(&expected) {
+    Ok(match fit(&expected) {
         Ok(f) => SpectrumBound {
             statistic: Some(f.statistic),
             gain: Some(f.gain),
@@ -201,15 +304,12 @@ pub fn expected_spectrum_bound(
             declined: None,
             f_mode_hz,
             record_statistic,
+            record_over_expected,
         },
         Err(d) => SpectrumBound {
-            statistic: None,
-            gain: None,
-            lines: 0,
-            single_damping_ratio: None,
-            declined: Some(d.text().to_string()),
-            f_mode_hz,
             record_statistic,
+            record_over_expected,
+            ..SpectrumBound::declined(d.text(), f_mode_hz)
         },
-    }))
+    })
 }

@@ -606,7 +606,7 @@ pub fn decide_case(cfg: &WorkspaceConfig, case: &Case) -> Result<Outcome> {
     identify(cfg, &mut run, false)?;
     let d = run.tmd.expect("identify sets the decision");
     let spectrum_bound = match &run.decision_modes {
-        Some(modal) => expected_spectrum_bound(case, modal, &cfg.detection_criteria())?,
+        Some(modal) => expected_spectrum_bound(case, modal, &cfg.detection_criteria()),
         None => None,
     };
     Ok(Outcome {
