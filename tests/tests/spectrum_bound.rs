@@ -48,7 +48,7 @@ fn the_expected_spectrum_predicts_the_merged_pair_test_on_the_records() {
     );
     // On a bare span the record's statistic exceeds the expected one by the fitted pair's
     // bonus of 3 free parameters, χ²₃/2 (median 1.18); the lines' correlation (neighbouring
-    // Hann cells) widens it, about 1.6-fold on the development draw.
+    // Hann cells) widens it, 1.3-fold on the development draw (seed 1), 1.9-fold on seed 2.
     let mut excess: Vec<f64> = bare_pairs.iter().map(|(e, r)| r - e).collect();
     excess.sort_by(f64::total_cmp);
     let median = excess[excess.len() / 2];
