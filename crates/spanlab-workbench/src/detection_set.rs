@@ -5,7 +5,8 @@
 //! what their expected spectrum could show ([`crate::detectability`]).
 //!
 //! Ambient and hammer records are of a modal structure: a first bending mode at f1
-//! (sin πx at each point, modal mass 1000 kg), a higher bending mode, and for the
+//! (sin πx at each point, modal mass 1000 kg), a higher bending mode at 4 f1 below 45 Hz
+//! (the second, sin 2πx, or the third, sin 3πx, where the close mode is the second), and for the
 //! close-mode family a second mode 1.1–2 × f1 of another shape (torsion, y sin πx, with the
 //! stations on both sides of the deck, or second bending sin 2πx). A TMD hangs at midspan
 //! (φ = 1) with μ = m / M. The ambient forces act at two points, white over the band, at a
@@ -492,12 +493,20 @@ impl ModalSpan {
                 modal_mass_kg: Some(MODAL_MASS_KG),
             });
         }
+        // The next bending mode at 4 f1: the second (sin 2πx), or the third (sin 3πx) where
+        // the close mode is the second bending already (two modes of one structure never
+        // share one shape).
         let f3 = 4.0 * self.f1_hz;
+        let second_bending_taken = matches!(self.close, Some((_, false)));
         if f3 < 45.0 {
             modes.push(ModalMode {
                 frequency_hz: f3,
                 damping_ratio: self.xi_s * 1.5,
-                shape: shape(&|x, _| (2.0 * PI * x).sin()),
+                shape: if second_bending_taken {
+                    shape(&|x, _| (3.0 * PI * x).sin())
+                } else {
+                    shape(&|x, _| (2.0 * PI * x).sin())
+                },
                 modal_mass_kg: Some(MODAL_MASS_KG),
             });
         }
