@@ -329,9 +329,10 @@ fn a_mass_crossing_a_bare_span_is_not_read_as_a_tmd_pair() {
 fn the_bands_edge_makes_no_pair_with_the_second_bending_mode() {
     // 40 bare ambient records (60-120 s, 2-3 stations, seed 8, not tuned on) of spans with
     // f1 of 11-12.5 Hz, whose second bending mode (4 f1) lies at 44-45 Hz where f1 is below
-    // 11.25 Hz (the set leaves it out from 45 Hz), under the default band's 50 Hz top. The sensors' anti-alias filter cuts the record off at 51 Hz,
-    // and SSI fits the cliff with a pole at 49-50 Hz in one record in ten: with the second
-    // bending mode it made a "pair" of one shape, and 2 of these 40 were called TMDs.
+    // 11.25 Hz (the set leaves it out from 45 Hz), under the default band's 50 Hz top. The
+    // sensors' anti-alias filter cuts the record off at 51 Hz, and SSI fits the cliff with a
+    // pole at 49-50 Hz in one record in ten: with the second bending mode it made a "pair"
+    // of one shape, and 2 of these 40 were called TMDs.
     let outcomes = bare_spans(8, [1.0, 0.0, 0.0], 40, |r| {
         r.f1_hz = [11.0, 12.5];
         r.close_mode_fraction = 0.0;

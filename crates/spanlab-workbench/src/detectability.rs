@@ -36,7 +36,6 @@ use spanlab_identify::merged_pair::{band_short_of_neighbours, fit_merged_pair};
 use spanlab_modal::{Excitation, ModalResult, SingularSpectrum};
 use spanlab_model::System;
 use spanlab_model::frf::{C64, ambient_acceleration_csd};
-use spanlab_signal::Window;
 
 use crate::detection_set::Case;
 use crate::error::{Result, invalid};
@@ -97,19 +96,33 @@ impl SpectrumBound {
 
 /// The Hann window's spectral kernel |W(ν)|², normalised to unit sum, at ν = m·cell /
 /// [`KERNEL_STEPS_PER_CELL`] for |m| up to the half-width, for a window of `nperseg`
-/// samples (the cell fs/nperseg).
+/// samples (the cell fs/nperseg). In closed form: the periodic Hann window
+/// ½ − ½ cos(2πk/N) is three complex exponentials, so its transform is three Dirichlet
+/// kernels D(θ) = Σₖ e^(−iθk) = e^(−iθ(N−1)/2) sin(Nθ/2)/sin(θ/2), at θ and θ ∓ 2π/N.
 fn hann_kernel(nperseg: usize) -> Vec<f64> {
     use std::f64::consts::PI;
-    let w = Window::Hann.coefficients(nperseg);
+    let n = nperseg as f64;
+    // sin(Nθ/2)/sin(θ/2), N at θ = 0 (mod 2π).
+    let dirichlet = |theta: f64| {
+        let s = (theta / 2.0).sin();
+        if s.abs() < 1e-12 {
+            n
+        } else {
+            (n * theta / 2.0).sin() / s
+        }
+    };
+    // The side kernels' phase relative to the centre's, e^(±iπ(N−1)/N).
+    let phase = PI * (n - 1.0) / n;
     let half = (KERNEL_HALF_WIDTH_CELLS * KERNEL_STEPS_PER_CELL) as i64;
     let raw: Vec<f64> = (-half..=half)
         .map(|m| {
-            // ν / fs in cycles per sample.
-            let nu = m as f64 / (KERNEL_STEPS_PER_CELL * nperseg) as f64;
-            let (re, im) = w.iter().enumerate().fold((0.0, 0.0), |(re, im), (k, v)| {
-                let a = 2.0 * PI * nu * k as f64;
-                (re + v * a.cos(), im - v * a.sin())
-            });
+            let theta = 2.0 * PI * m as f64 / (KERNEL_STEPS_PER_CELL as f64 * n);
+            let (lower, upper) = (
+                dirichlet(theta - 2.0 * PI / n),
+                dirichlet(theta + 2.0 * PI / n),
+            );
+            let re = 0.5 * dirichlet(theta) - 0.25 * (lower + upper) * phase.cos();
+            let im = -0.25 * (lower - upper) * phase.sin();
             re * re + im * im
         })
         .collect();
@@ -312,4 +325,45 @@ fn bound(case: &Case, modal: &ModalResult, c: &DetectionCriteria) -> Result<Spec
             ..SpectrumBound::declined(d.text(), f_mode_hz)
         },
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use spanlab_signal::Window;
+
+    /// The closed-form kernel against the window's transform summed sample by sample, and
+    /// its half-power width: 1.44 cells for Hann.
+    #[test]
+    fn the_hann_kernel_is_the_windows_transform() {
+        for n in [64usize, 1000, 4096] {
+            let w = Window::Hann.coefficients(n);
+            let half = (KERNEL_HALF_WIDTH_CELLS * KERNEL_STEPS_PER_CELL) as i64;
+            let naive: Vec<f64> = (-half..=half)
+                .map(|m| {
+                    let nu = m as f64 / (KERNEL_STEPS_PER_CELL * n) as f64;
+                    let (re, im) = w.iter().enumerate().fold((0.0, 0.0), |(re, im), (k, v)| {
+                        let a = 2.0 * std::f64::consts::PI * nu * k as f64;
+                        (re + v * a.cos(), im - v * a.sin())
+                    });
+                    re * re + im * im
+                })
+                .collect();
+            let total: f64 = naive.iter().sum();
+            let kernel = hann_kernel(n);
+            for (k, (a, b)) in kernel.iter().zip(&naive).enumerate() {
+                assert!(
+                    (a - b / total).abs() < 1e-9 * kernel[half as usize],
+                    "N {n}, {k}: {a} {b}"
+                );
+            }
+            let peak = kernel[half as usize];
+            let above = kernel.iter().filter(|v| **v >= 0.5 * peak).count();
+            let cells = above as f64 / KERNEL_STEPS_PER_CELL as f64;
+            assert!(
+                (cells - 1.44).abs() < 0.1,
+                "N {n}: half-power width {cells} cells"
+            );
+        }
+    }
 }

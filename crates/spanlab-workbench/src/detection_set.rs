@@ -754,6 +754,9 @@ fn median(mut v: Vec<f64>) -> Option<f64> {
     Some(v[v.len() / 2])
 }
 
+/// The TMD families the report's rows are by (`bare`: no TMD), as [`Family::tmd`] names them.
+const TMD_FAMILIES: [&str; 5] = ["light", "optimal", "detuned", "as-built", "bare"];
+
 /// A row of the report: its name and which outcomes it holds.
 type Group = (String, Box<dyn Fn(&Outcome) -> bool>);
 
@@ -780,7 +783,7 @@ pub fn report(outcomes: &[Outcome], (a, b): (f64, f64)) -> DetectionReport {
             Box::new(move |o| o.family.excitation == e && o.family.stations >= 2),
         ));
     }
-    for t in ["light", "optimal", "detuned", "as-built", "bare"] {
+    for t in TMD_FAMILIES {
         groups.push((
             format!("TMD {t}, 2-3 stations"),
             Box::new(move |o| o.family.tmd == t && o.family.stations >= 2),
@@ -857,7 +860,7 @@ pub fn report(outcomes: &[Outcome], (a, b): (f64, f64)) -> DetectionReport {
                 .collect(),
         ),
         estimated: detected.len(),
-        spectrum_bound: ["light", "optimal", "detuned", "as-built", "bare"]
+        spectrum_bound: TMD_FAMILIES
             .iter()
             .map(|t| {
                 let sel: Vec<(&Outcome, &SpectrumBound)> = outcomes
