@@ -8,8 +8,8 @@ use crate::scenario::Beam;
 use crate::structure::{Place, Structure};
 
 /// The modal basis: circular frequencies, damping ratios and the mode shapes. For the beam
-/// φ_i(x) = √(2/(ρAL)) sin(iπx/L), so ∫ρA φ_i φ_j dx = δ_ij, with ω_i = (iπ/L)² √(EI/(ρA)),
-/// anywhere on the span; for a modal structure the mass-normalised shapes at its points.
+/// φ_i(x) = √(2/(ρAL)) sin(iπx/L), so ∫ρA φ_i φ_j dx = δ_ij, with ω_i = (iπ/L)² √(EI/(ρA))
+/// (times the beam's `frequency_factors`), anywhere on the span; for a modal structure the mass-normalised shapes at its points.
 #[derive(Debug, Clone)]
 pub struct Modes {
     omega_rad_per_s: Vec<f64>,
@@ -34,7 +34,7 @@ impl Modes {
         let rho_a = beam.density_kg_per_m3 * beam.area_m2;
         let base = (beam.youngs_modulus_pa * beam.second_moment_m4 / rho_a).sqrt();
         let omega: Vec<f64> = (1..=beam.modes)
-            .map(|i| (i as f64 * PI / beam.length_m).powi(2) * base)
+            .map(|i| (i as f64 * PI / beam.length_m).powi(2) * base * beam.frequency_factor(i))
             .collect();
         let given = &beam.damping_ratios;
         let damping = (0..beam.modes)

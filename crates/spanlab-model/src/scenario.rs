@@ -81,6 +81,12 @@ pub struct Beam {
     /// stiffness-proportionally from the last entry: ξ_i = ξ_last ω_i / ω_last (the paper's
     /// ξ₁ = 0.0021 and ξ₂ = 0.0084 follow exactly this rule).
     pub damping_ratios: Vec<f64>,
+    /// Each mode's frequency over the pinned beam's (iπ/L)² √(EI/ρA), one per mode from the
+    /// first; modes beyond the list keep 1, and empty (the default) is the Bernoulli–Euler
+    /// beam. The sine shapes stay: this is a span whose modes were measured (end restraint,
+    /// a deck's stiffness) where the pinned beam's f_i = i² f_1 does not hold. The modes
+    /// must stay in ascending order.
+    pub frequency_factors: Vec<f64>,
 }
 
 impl Beam {
@@ -95,13 +101,19 @@ impl Beam {
     }
 
     /// The bare beam's natural frequency of mode `i` (1-based) in Hz, closed form:
-    /// (iπ/L)² √(EI/ρA) / 2π.
+    /// (iπ/L)² √(EI/ρA) / 2π, times the mode's `frequency_factors` entry (1 beyond the list).
     pub fn mode_frequency_hz(&self, i: usize) -> f64 {
         let k = i as f64 * std::f64::consts::PI / self.length_m;
         k * k
             * (self.youngs_modulus_pa * self.second_moment_m4 / self.mass_per_length_kg_per_m())
                 .sqrt()
             / (2.0 * std::f64::consts::PI)
+            * self.frequency_factor(i)
+    }
+
+    /// Mode `i`'s (1-based) entry of `frequency_factors`, 1 beyond the list.
+    pub fn frequency_factor(&self, i: usize) -> f64 {
+        self.frequency_factors.get(i - 1).copied().unwrap_or(1.0)
     }
 }
 
@@ -115,6 +127,7 @@ impl Default for Beam {
             area_m2: 26e-4,
             modes: 2,
             damping_ratios: vec![0.0021, 0.0084],
+            frequency_factors: Vec::new(),
         }
     }
 }
@@ -350,6 +363,36 @@ impl Scenario {
                     format!("beam.damping_ratios.{i}"),
                     z,
                     "must be in [0, 1) (underdamped modes)",
+                ));
+            }
+        }
+        if b.frequency_factors.len() > b.modes {
+            return Err(ModelError::field(
+                "beam.frequency_factors",
+                b.frequency_factors.len(),
+                format!(
+                    "gives more entries than beam.modes = {}: one per mode kept at most",
+                    b.modes
+                ),
+            ));
+        }
+        for (i, q) in b.frequency_factors.iter().enumerate() {
+            positive(&format!("beam.frequency_factors.{i}"), *q)?;
+        }
+        for i in 2..=b.modes {
+            let (below, f) = (b.mode_frequency_hz(i - 1), b.mode_frequency_hz(i));
+            if f <= below {
+                return Err(ModelError::field(
+                    format!(
+                        "beam.frequency_factors.{}",
+                        (i - 1).min(b.frequency_factors.len().saturating_sub(1))
+                    ),
+                    b.frequency_factor(i),
+                    format!(
+                        "puts mode {i} ({f:.2} Hz) at or below mode {} ({below:.2} Hz): the \
+                         modes must stay in ascending order",
+                        i - 1
+                    ),
                 ));
             }
         }

@@ -319,3 +319,70 @@ fn the_stations_cross_spectra_are_the_accelerances_force_by_force() {
     let coherence = c[(0, 1)].norm_sqr() / (c[(0, 0)].re * c[(1, 1)].re);
     assert!((coherence - 1.0).abs() < 1e-9, "{coherence}");
 }
+
+/// The largest |DFT| of `a` (sampled every `dt_s`) over `lo..hi` Hz, scanned every 0.005 Hz:
+/// a naive transform, no FFT.
+fn spectral_peak_hz(a: &[f64], dt_s: f64, (lo, hi): (f64, f64)) -> f64 {
+    let steps = ((hi - lo) / 0.005) as usize;
+    (0..=steps)
+        .map(|k| lo + 0.005 * k as f64)
+        .map(|f| {
+            let w = 2.0 * std::f64::consts::PI * f * dt_s;
+            let (re, im) = a.iter().enumerate().fold((0.0, 0.0), |(re, im), (n, v)| {
+                (re + v * (w * n as f64).cos(), im - v * (w * n as f64).sin())
+            });
+            (f, re * re + im * im)
+        })
+        .max_by(|x, y| x.1.total_cmp(&y.1))
+        .map(|(f, _)| f)
+        .expect("a band")
+}
+
+/// A beam whose second mode was measured below the pinned beam's 4 f1 (`frequency_factors`):
+/// a blow's free decay rings at (π/L)² √(EI/ρA) / 2π and at 0.7 × 4 times that, found in
+/// the simulated record by a naive transform. Bad factors name the key and the fix.
+#[test]
+fn a_beams_frequency_factors_move_its_modes_and_keep_them_in_order() {
+    let mut s = field_beam(false, 12.0);
+    s.beam.damping_ratios = vec![0.002];
+    s.beam.frequency_factors = vec![1.0, 0.7];
+    s.impulses = vec![Impulse {
+        position_m: Some(1.7),
+        point: None,
+        impulse_n_s: 10.0,
+        at_s: 0.5,
+        duration_s: None,
+    }];
+    let r = simulate(&s, &SolverOptions::default()).expect("simulate");
+    let b = &s.beam;
+    let f1_hz = (std::f64::consts::PI / b.length_m).powi(2)
+        * (b.youngs_modulus_pa * b.second_moment_m4 / (b.density_kg_per_m3 * b.area_m2)).sqrt()
+        / (2.0 * std::f64::consts::PI);
+    let a = &r.stations[0].acceleration_m_per_s2[128..];
+    let dt_s = s.time.dt_s;
+    let got1 = spectral_peak_hz(a, dt_s, (0.5 * f1_hz, 1.5 * f1_hz));
+    let got2 = spectral_peak_hz(a, dt_s, (2.0 * f1_hz, 3.5 * f1_hz));
+    assert!(
+        (got1 / f1_hz - 1.0).abs() < 0.003,
+        "{got1} Hz against {f1_hz}"
+    );
+    assert!(
+        (got2 / (2.8 * f1_hz) - 1.0).abs() < 0.003,
+        "{got2} Hz against {}",
+        2.8 * f1_hz
+    );
+    // The first mode's damping extends stiffness-proportionally to the moved second mode.
+    let modes = spanlab_model::frozen_modes(&s, None, false).expect("eigen");
+    assert!(
+        (modes.damping_ratios[1] / 0.002 - 2.8).abs() < 0.01,
+        "{modes:?}"
+    );
+
+    let mut s = field_beam(false, 2.0);
+    s.beam.frequency_factors = vec![1.0, 0.2];
+    expect(&s, &["beam.frequency_factors.1", "ascending"]);
+    s.beam.frequency_factors = vec![1.0, 1.0, 1.0];
+    expect(&s, &["beam.frequency_factors", "beam.modes = 2"]);
+    s.beam.frequency_factors = vec![-1.0];
+    expect(&s, &["beam.frequency_factors.0", "> 0"]);
+}

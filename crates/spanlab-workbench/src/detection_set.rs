@@ -5,14 +5,18 @@
 //! what their expected spectrum could show ([`crate::detectability`]).
 //!
 //! Ambient and hammer records are of a modal structure: a first bending mode at f1
-//! (sin πx at each point, modal mass 1000 kg), a higher bending mode at 4 f1 below 45 Hz
-//! (the second, sin 2πx, or the third, sin 3πx, where the close mode is the second), and for the
+//! (sin πx at each point, modal mass 1000 kg), a higher bending mode at `higher_mode_ratio`
+//! × f1 (2.6–4.2: between a clamped and a pinned span's 2.76 and 4) below 45 Hz (the second,
+//! sin 2πx, or the third, sin 3πx, where the close mode is the second), and for the
 //! close-mode family a second mode 1.1–2 × f1 of another shape (torsion, y sin πx, with the
-//! stations on both sides of the deck, or second bending sin 2πx). A TMD hangs at midspan
+//! stations on both sides of the deck, or second bending sin 2πx). The modes beside the
+//! first are damped `other_mode_damping_factor` times the first, each drawn, within the
+//! `structural_damping` range. A TMD hangs at midspan
 //! (φ = 1) with μ = m / M. The ambient forces act at two points, white over the band, at a
 //! level that puts the bare first mode's peak `snr_db` above the sensor's noise; the hammer
 //! blow's impulse likewise. Crossings are of the paper's beam scaled in length to f1, its
-//! TMD at 2.70/5.83 of the span.
+//! second mode moved to `higher_mode_ratio` × f1 (`beam.frequency_factors`), its TMD at
+//! 2.70/5.83 of the span.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -98,8 +102,15 @@ pub struct FieldRanges {
     pub stations: Vec<usize>,
     /// First bending frequency f1, Hz.
     pub f1_hz: [f64; 2],
-    /// Structural damping ratio of every mode.
+    /// Structural damping ratio of the first mode (log-uniform).
     pub structural_damping: [f64; 2],
+    /// Each other mode's damping over the first's, drawn per mode (log-uniform, within
+    /// `structural_damping`: every mode of the structure is damped within that range).
+    pub other_mode_damping_factor: [f64; 2],
+    /// The next bending mode's frequency over f1: the pinned beam's 4, a clamped beam's
+    /// 2.76, between them a span's end restraint (drawn, so that no record tells its bare
+    /// f1 by a fixed ratio).
+    pub higher_mode_ratio: [f64; 2],
     /// TMD modal mass ratio μ (log-uniform).
     pub mass_ratio: [f64; 2],
     /// f_t / f_opt.
@@ -282,6 +293,8 @@ impl FieldRanges {
         for (k, [lo, hi]) in [
             ("f1_hz", self.f1_hz),
             ("structural_damping", self.structural_damping),
+            ("other_mode_damping_factor", self.other_mode_damping_factor),
+            ("higher_mode_ratio", self.higher_mode_ratio),
             ("mass_ratio", self.mass_ratio),
             ("tuning", self.tuning),
             ("damping_over_optimal", self.damping_over_optimal),
@@ -296,6 +309,17 @@ impl FieldRanges {
         }
         if self.f1_hz[1] > 15.0 || self.f1_hz[0] < 1.0 {
             return Err("f1_hz: keep within [1, 15] Hz (the records are sampled at 128 Hz)".into());
+        }
+        if self.higher_mode_ratio[0] <= self.close_mode_ratio[1]
+            || self.higher_mode_ratio[1] * self.f1_hz[1] >= 0.5 / DT_S
+        {
+            return Err(format!(
+                "higher_mode_ratio = {:?}: keep it above close_mode_ratio's top ({}) and its top \
+                 times f1_hz's top below the Nyquist frequency {} Hz, e.g. [2.6, 4.2]",
+                self.higher_mode_ratio,
+                self.close_mode_ratio[1],
+                0.5 / DT_S
+            ));
         }
         Ok(())
     }
@@ -351,14 +375,27 @@ impl FieldRanges {
             ..SensorModel::default()
         };
         let id = format!("{name}-{index:05}");
+        // The other modes' frequency and damping, from a stream of their own (the records'
+        // other draws as before these were drawn).
+        let mut modes_rng = ChaCha8Rng::seed_from_u64(
+            (seed ^ 0x6d6f_6465_7321)
+                .wrapping_mul(0x9e37_79b9_7f4a_7c15)
+                .wrapping_add(index as u64),
+        );
+        let others = OtherModes {
+            higher_ratio: uniform(&mut modes_rng, self.higher_mode_ratio),
+            higher_damping_ratio: self.other_mode_damping(&mut modes_rng, xi_s),
+            close_damping_ratio: self.other_mode_damping(&mut modes_rng, xi_s),
+        };
         let scenario = if excitation == "crossing" {
-            self.crossing(cfg, &mut rng, f1, xi_s, stations, truth)?
+            self.crossing(cfg, &mut rng, f1, xi_s, others, stations, truth)?
         } else {
             let close_ratio = uniform(&mut rng, self.close_mode_ratio);
             let torsion = rng.random_bool(0.5);
             let s = ModalSpan {
                 f1_hz: f1,
                 xi_s,
+                others,
                 stations,
                 close: close.then_some((close_ratio, torsion)),
                 tmd: truth,
@@ -389,13 +426,25 @@ impl FieldRanges {
         })
     }
 
-    /// A crossing of the paper's beam, its length scaled to put the first mode at `f1`.
+    /// Another mode's damping ratio beside a first mode damped `xi_s`: `xi_s` times
+    /// `other_mode_damping_factor`, log-uniform, kept within `structural_damping`.
+    fn other_mode_damping(&self, rng: &mut ChaCha8Rng, xi_s: f64) -> f64 {
+        let [lo, hi] = self.structural_damping;
+        let [a, b] = self.other_mode_damping_factor;
+        let (from, to) = ((a * xi_s).clamp(lo, hi), (b * xi_s).clamp(lo, hi));
+        log_uniform(rng, [from, to])
+    }
+
+    /// A crossing of the paper's beam, its length scaled to put the first mode at `f1`, its
+    /// second mode at `others.higher_ratio` × f1.
+    #[allow(clippy::too_many_arguments)]
     fn crossing(
         &self,
         cfg: &WorkspaceConfig,
         rng: &mut ChaCha8Rng,
         f1: f64,
         xi_s: f64,
+        others: OtherModes,
         stations: usize,
         tmd: Option<(f64, f64, f64)>,
     ) -> Result<Scenario> {
@@ -411,7 +460,8 @@ impl FieldRanges {
         .frequencies_hz[0];
         let l = s.beam.length_m * (f_ref / f1).sqrt();
         s.beam.length_m = l;
-        s.beam.damping_ratios = vec![xi_s, 2.0 * xi_s];
+        s.beam.damping_ratios = vec![xi_s, others.higher_damping_ratio];
+        s.beam.frequency_factors = vec![1.0, others.higher_ratio / 4.0];
         s.stations = (0..stations)
             .map(|k| Station {
                 name: format!("S{}", k + 1),
@@ -442,10 +492,20 @@ impl FieldRanges {
     }
 }
 
+/// A record's modes beside the first: the next bending mode's frequency over f1, and the
+/// other modes' damping ratios.
+#[derive(Clone, Copy)]
+struct OtherModes {
+    higher_ratio: f64,
+    higher_damping_ratio: f64,
+    close_damping_ratio: f64,
+}
+
 /// A simply supported span as a modal structure: its points and modes.
 struct ModalSpan {
     f1_hz: f64,
     xi_s: f64,
+    others: OtherModes,
     stations: usize,
     /// (f2 / f1, torsion rather than second bending).
     close: Option<(f64, bool)>,
@@ -484,7 +544,7 @@ impl ModalSpan {
         if let Some((ratio, torsion)) = self.close {
             modes.push(ModalMode {
                 frequency_hz: ratio * self.f1_hz,
-                damping_ratio: self.xi_s,
+                damping_ratio: self.others.close_damping_ratio,
                 shape: if torsion {
                     shape(&|x, y| y * (PI * x).sin())
                 } else {
@@ -493,15 +553,15 @@ impl ModalSpan {
                 modal_mass_kg: Some(MODAL_MASS_KG),
             });
         }
-        // The next bending mode at 4 f1: the second (sin 2πx), or the third (sin 3πx) where
-        // the close mode is the second bending already (two modes of one structure never
-        // share one shape).
-        let f3 = 4.0 * self.f1_hz;
+        // The next bending mode: the second (sin 2πx), or the third (sin 3πx) where the close
+        // mode is the second bending already (two modes of one structure never share one
+        // shape).
+        let f3 = self.others.higher_ratio * self.f1_hz;
         let second_bending_taken = matches!(self.close, Some((_, false)));
         if f3 < 45.0 {
             modes.push(ModalMode {
                 frequency_hz: f3,
-                damping_ratio: self.xi_s * 1.5,
+                damping_ratio: self.others.higher_damping_ratio,
                 shape: if second_bending_taken {
                     shape(&|x, _| (3.0 * PI * x).sin())
                 } else {
