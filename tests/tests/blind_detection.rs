@@ -229,6 +229,7 @@ fn the_calibration_fit_recovers_a_known_logistic() {
                 f_tmd_hz: None,
                 mass_ratio: None,
                 truth: None,
+                prior_f0_hz: None,
                 evidence: Vec::new(),
                 spectrum_bound: None,
             }
@@ -236,6 +237,40 @@ fn the_calibration_fit_recovers_a_known_logistic() {
         .collect();
     let (fa, fb) = calibrate(&outcomes);
     assert!((fa - a).abs() < 0.08 && (fb - b).abs() < 0.12, "{fa} {fb}");
+}
+
+/// With a prior on the bare f1 (within ±2 %, as a baseline test gives it), a bare span's
+/// close mode of another shape is no split: the PSD split test sees the bare mode at the
+/// prior and the close mode above it, which its peaks' place tells apart from a TMD's pair
+/// (that straddles the prior's band). 40 bare spans with a close mode, ambient records and
+/// hammer tests, 2-3 stations, seed 23 (not tuned on). Before the straddle rule, 86 of
+/// seed 2's 225 bare spans with a close mode (2-3 stations) were called TMDs with such a
+/// prior.
+#[test]
+fn with_a_prior_a_close_mode_is_no_split() {
+    let mut spec = development_spec(23);
+    spec.prior_error = Some(0.02);
+    let r = &mut spec.ranges;
+    r.tmd_fraction = 0.0;
+    r.excitation_weights = [0.6, 0.4, 0.0];
+    r.stations = vec![2, 3];
+    r.close_mode_fraction = 1.0;
+    let outcomes = spec
+        .evaluate(&WorkspaceConfig::default(), 40)
+        .expect("draw");
+    assert!(outcomes.iter().all(|o| o.prior_f0_hz.is_some()));
+    let false_alarms = outcomes.iter().filter(found).count();
+    let unsplit = outcomes
+        .iter()
+        .filter(|o| {
+            o.evidence
+                .iter()
+                .any(|e| e.test == "psd-split" && e.says.contains("do not straddle"))
+        })
+        .count();
+    eprintln!("{false_alarms} of 40 called TMDs; {unsplit} PSD splits not counted");
+    assert!(false_alarms <= 1, "{false_alarms} of 40 called TMDs");
+    assert!(unsplit >= 10, "{unsplit} PSD splits not counted");
 }
 
 /// The development set's spec (`datasets/tmd-detection.toml`) drawn with `seed`.
@@ -509,7 +544,8 @@ fn tuned_tmds_of_one_to_ten_percent_are_found_by_their_merged_modes_damping() {
          with it off); {false_alarms} of 40 bare spans called TMDs ({bare_by_damping} \
          positive by it)"
     );
-    // Measured: 34 found, 18 by the ceiling, 23 with it off; no bare span called a TMD.
+    // Measured: 32 found, 18 by the ceiling, 19 with it off; no bare span called a TMD (34,
+    // 18 and 23 before the set drew its higher mode).
     assert!(hits >= 30, "{hits} of 40 found");
     assert!(
         hits_by_damping >= 12,
@@ -549,10 +585,10 @@ fn tuned_tmds_on_crossings_are_found_by_damping_where_the_spectrum_is_not_fitted
          {hits_off} with the ceilings off); {false_alarms} of 40 bare crossings called TMDs \
          ({bare_unfitted} without a fit; {false_alarms_off} with the ceilings off)"
     );
-    // Measured: 18 found, 6 of them without a fit, 4 with both ceilings off; 3 bare crossings
-    // called TMDs, none without a fit (4 would be called, 2 of them without a fit, but a
-    // pair beside the damped mode takes turns: the record is undecided) and 2 with the
-    // ceilings off (a mass crossing a bare span smears its mode into a damped-looking one:
+    // Measured: 18 found, 5 of them without a fit, 5 with both ceilings off; 3 bare crossings
+    // called TMDs, 1 without a fit, 1 with the ceilings off (before the set drew its higher
+    // mode: 6 without a fit, 4 with the ceilings off; none without a fit, 2 with them off;
+    // a pair beside the damped mode that takes turns leaves a record undecided) (a mass crossing a bare span smears its mode into a damped-looking one:
     // crossings are the blind decision's weakest family, see the README).
     assert!(hits >= 15, "{hits} of 40 found");
     assert!(

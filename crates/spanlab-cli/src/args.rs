@@ -141,6 +141,10 @@ pub struct DetectionSetArgs {
     /// Seed of the draw (default: the spec's, the development draw).
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Decide with a prior on each record's bare f1, off by up to ±FRACTION (uniform), as
+    /// `analyze --f0-hz` would (default: the spec's `prior_error`; none: blind).
+    #[arg(long, value_name = "FRACTION")]
+    pub prior_error: Option<f64>,
     /// Fit the calibration σ(a·LLR + b) on this draw and report with it (else the
     /// detector's own calibration).
     #[arg(long)]

@@ -295,6 +295,11 @@ pub fn detection_set(
     if let Some(s) = a.seed {
         spec.seed = s;
     }
+    if a.prior_error.is_some() {
+        spec.prior_error = a.prior_error;
+        spec.check_prior()
+            .map_err(|m| spanlab_workbench::error::invalid(format!("--prior-error: {m}")))?;
+    }
     let n = a.records.unwrap_or(spec.records);
     if let Some(dir) = &a.write_records {
         spec.write_records(cfg, n, dir)?;
@@ -310,7 +315,7 @@ pub fn detection_set(
         (criteria.calibration_slope, criteria.calibration_offset)
     };
     let rep = report(&outcomes, cal);
-    let doc = serde_json::json!({"spec": a.spec, "seed": spec.seed, "seconds": t0.elapsed().as_secs_f64(), "report": rep});
+    let doc = serde_json::json!({"spec": a.spec, "seed": spec.seed, "prior_error": spec.prior_error, "seconds": t0.elapsed().as_secs_f64(), "report": rep});
     if let Some(out) = &a.out {
         let full = serde_json::json!({"summary": doc, "outcomes": outcomes});
         spanlab_io::write_bytes_atomic(out, serde_json::to_string_pretty(&full)?.as_bytes())?;
@@ -319,9 +324,13 @@ pub fn detection_set(
         return json(&doc);
     }
     out!(
-        "{} records (seed {}), calibration a = {:.3}, b = {:.3}, {:.0} s",
+        "{} records (seed {}, {}), calibration a = {:.3}, b = {:.3}, {:.0} s",
         rep.records,
         spec.seed,
+        match spec.prior_error {
+            Some(e) => format!("with a prior on the bare f1 within ±{:.1} %", 100.0 * e),
+            None => "blind".into(),
+        },
         cal.0,
         cal.1,
         t0.elapsed().as_secs_f64()

@@ -174,6 +174,20 @@ fn bad_input_is_an_error_naming_the_key_and_leaves_no_file() {
         e.contains("too coarse for beam.modes = 8") && e.contains("Nyquist"),
         "{e}"
     );
+
+    // A prior's error outside [0, 0.5) names the flag and the range.
+    let spec = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../datasets/tmd-detection.toml");
+    let r = spanlab(&[
+        "detection-set",
+        spec.to_str().expect("path"),
+        "--records",
+        "2",
+        "--prior-error",
+        "0.7",
+    ]);
+    assert_eq!(r.status.code(), Some(1));
+    let e = String::from_utf8_lossy(&r.stderr);
+    assert!(e.contains("--prior-error") && e.contains("[0, 0.5)"), "{e}");
 }
 
 #[test]

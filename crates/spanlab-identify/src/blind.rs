@@ -997,6 +997,8 @@ pub struct PsdSplit {
     pub f_tmd_hz: Option<f64>,
     /// μ from the invariants.
     pub mass_ratio: Option<f64>,
+    /// The split's lower and upper peak, Hz (None: the test found no pair of peaks).
+    pub peaks_hz: Option<(f64, f64)>,
 }
 
 /// The decision from a record's identified modes (ascending, with shapes at `stations`
@@ -1004,9 +1006,10 @@ pub struct PsdSplit {
 /// structure channels the modes came from, let a winning pair be checked for drift
 /// ([`crate::drift`]; None: not checked). With a prior, the
 /// PSD split test scored against it (`psd`) joins the evidence as the log-odds of its
-/// score, clamped to ±`psd_llr_limit`: on a crossing, where the mass on the span makes the
-/// record's modes drift and an optimal TMD's heavily damped branch escapes SSI, it is the
-/// test that sees the split.
+/// score, clamped to `psd_llr_limit`, where its peaks straddle the prior's band, and only
+/// for a TMD (its absence says nothing of light TMDs): on a crossing, where the mass on the
+/// span makes the record's modes drift and an optimal TMD's heavily damped branch escapes
+/// SSI, it is the test that sees the split.
 pub fn detect_tmd(
     modal: &ModalResult,
     signals: Option<StructureSignals<'_>>,
@@ -1036,20 +1039,48 @@ pub fn detect_tmd(
     let t = (s / (1.0 - s))
         .ln()
         .clamp(-c.psd_llr_limit, c.psd_llr_limit);
+    // A TMD's pair straddles the structure's mode: both peaks lie outside the prior's band
+    // f_s (1 ± tolerance). A peak inside it is the bare mode itself, and the other a mode
+    // above it (a close mode of a bare span; a light TMD detuned high), which is no split.
+    let band = (p.f0_hz * (1.0 - p.tolerance), p.f0_hz * (1.0 + p.tolerance));
+    let unsplit = split
+        .peaks_hz
+        .filter(|&(lo, hi)| !(lo < band.0 && hi > band.1));
+    // Beside the modes' evidence its absence says nothing against a TMD: light and detuned
+    // ones leave no split the test sees (on the development draw with a prior, its negative
+    // side lost 93 of the TMDs that the blind decision found, and made no bare span more
+    // right). Where the modes drift (a mass on the span) it decides alone: a straddling
+    // split for a TMD by its log-odds, anything else (no split, or one that does not
+    // straddle the prior) against one at the clamp.
+    let alone = d.verdict == Verdict::Undecided;
+    let t = match (alone, unsplit.is_some()) {
+        (false, true) => 0.0,
+        (false, false) => t.max(0.0),
+        (true, false) if t > 0.0 => t,
+        (true, _) => -c.psd_llr_limit,
+    };
     d.evidence.push(Evidence {
         test: "psd-split",
         llr: t,
         says: format!(
-            "the PSD split test against {:.3} Hz scores {:.2}{}",
+            "the PSD split test against {:.3} Hz scores {:.2}{}{}",
             p.f0_hz,
             split.score,
             match (split.f_tmd_hz, split.mass_ratio) {
                 (Some(f), Some(mu)) => format!(" (f_t {f:.2} Hz, μ {mu:.3})"),
                 _ => String::new(),
+            },
+            match unsplit {
+                Some((lo, hi)) if split.score > 0.5 => format!(
+                    "; not counted for a TMD: its peaks at {lo:.2} and {hi:.2} Hz do not \
+                     straddle the prior's {:.2}–{:.2} Hz, as a TMD's pair does",
+                    band.0, band.1
+                ),
+                _ => String::new(),
             }
         ),
     });
-    if d.verdict == Verdict::Undecided {
+    if alone {
         if modal.modes.is_empty() {
             return d;
         }
@@ -1059,22 +1090,10 @@ pub fn detect_tmd(
     }
     d.log_likelihood_ratio += t;
     d.probability = c.probability(d.log_likelihood_ratio);
+    // The split only adds for a TMD beside the modes, and alone a split for one has t > 0.
     let was = d.present;
     d.present = d.probability >= 0.5;
-    if was && !d.present {
-        d.verdict = Verdict::NoTmd;
-        d.reason = format!("{}; but the PSD shows no split against the prior", d.reason);
-        for e in [
-            &mut d.f_structure_hz,
-            &mut d.f_tmd_hz,
-            &mut d.modal_mass_ratio,
-            &mut d.tmd_damping_ratio,
-            &mut d.tuning_ratio,
-            &mut d.damping_over_optimal,
-        ] {
-            *e = None;
-        }
-    } else if !was && d.present {
+    if !was && d.present {
         // The modes gave no pair: the estimates are the PSD split's (no damping).
         let point = |v: f64| Estimate {
             value: v,

@@ -40,6 +40,7 @@ pub fn decide(
                 score: c.split.score,
                 f_tmd_hz: c.split.f_tmd_est_hz,
                 mass_ratio: c.split.mass_ratio_est,
+                peaks_hz: c.split.f_low_hz.zip(c.split.f_high_hz),
             })
     });
     let channels: Vec<&[f64]> = run

@@ -48,6 +48,10 @@ pub struct DetectionSetSpec {
     pub records: usize,
     /// Seed of the draw (each record's own draws follow from it and its index).
     pub seed: u64,
+    /// Decide with a prior on the bare f1 (`--f0-hz`, as a design value or a baseline test
+    /// gives it) instead of blind: f1 (1 + e), e uniform within ±`prior_error` (a
+    /// fraction), held at identify's `f0_tolerance`. None: blind, the default.
+    pub prior_error: Option<f64>,
     /// The ranges (the spec's other keys).
     #[serde(flatten)]
     pub ranges: FieldRanges,
@@ -61,6 +65,8 @@ struct SpecHead {
     description: String,
     records: usize,
     seed: u64,
+    #[serde(default)]
+    prior_error: Option<f64>,
 }
 
 impl TryFrom<toml::Table> for DetectionSetSpec {
@@ -70,7 +76,7 @@ impl TryFrom<toml::Table> for DetectionSetSpec {
     /// through).
     fn try_from(mut t: toml::Table) -> std::result::Result<Self, String> {
         let mut head = toml::Table::new();
-        for k in ["name", "description", "records", "seed"] {
+        for k in ["name", "description", "records", "seed", "prior_error"] {
             if let Some(v) = t.remove(k) {
                 head.insert(k.to_string(), v);
             }
@@ -84,6 +90,7 @@ impl TryFrom<toml::Table> for DetectionSetSpec {
             description: head.description,
             records: head.records,
             seed: head.seed,
+            prior_error: head.prior_error,
             ranges,
         })
     }
@@ -176,6 +183,10 @@ pub struct Case {
     pub sensor: SensorModel,
     /// The TMD, if any.
     pub truth: Option<TmdTruth>,
+    /// The bare structure's first mode, Hz.
+    pub f1_hz: f64,
+    /// The prior on it the case is decided with (None: blind).
+    pub prior_f0_hz: Option<f64>,
 }
 
 /// The decision on one case.
@@ -199,6 +210,8 @@ pub struct Outcome {
     pub mass_ratio: Option<f64>,
     /// The truth.
     pub truth: Option<TmdTruth>,
+    /// The prior on the bare f1 it was decided with, Hz (None: blind).
+    pub prior_f0_hz: Option<f64>,
     /// The decision's tests and what each said.
     pub evidence: Vec<Evidence>,
     /// On an ambient record, the `merged-pair` test on its expected spectrum
@@ -227,13 +240,35 @@ impl DetectionSetSpec {
         let spec: Self = crate::config::read_toml(path, "detection-set spec", "")?;
         spec.ranges
             .check()
+            .and_then(|()| spec.check_prior())
             .map_err(|m| invalid(format!("{}: {m}", path.display())))?;
         Ok(spec)
     }
 
-    /// Draws case `index` of the set (its own stream of the seed).
+    /// Checks `prior_error`; the message names the key and the fix.
+    pub fn check_prior(&self) -> std::result::Result<(), String> {
+        match self.prior_error {
+            Some(e) if !(e.is_finite() && (0.0..0.5).contains(&e)) => Err(format!(
+                "prior_error = {e}: give the prior's error as a fraction of f1 in [0, 0.5), \
+                 e.g. 0.02, or leave it out for blind decisions"
+            )),
+            _ => Ok(()),
+        }
+    }
+
+    /// Draws case `index` of the set (its own stream of the seed), with its prior on the
+    /// bare f1 where the spec asks for one (from a stream of its own).
     pub fn case(&self, cfg: &WorkspaceConfig, index: usize) -> Result<Case> {
-        self.ranges.case(cfg, &self.name, self.seed, index)
+        let mut case = self.ranges.case(cfg, &self.name, self.seed, index)?;
+        if let Some(e) = self.prior_error {
+            let mut rng = ChaCha8Rng::seed_from_u64(
+                (self.seed ^ 0x0070_7269_6f72)
+                    .wrapping_mul(0x9e37_79b9_7f4a_7c15)
+                    .wrapping_add(index as u64),
+            );
+            case.prior_f0_hz = Some(case.f1_hz * (1.0 + uniform(&mut rng, [-e, e])));
+        }
+        Ok(case)
     }
 
     /// Writes the first `records` cases as Parquet records (`<id>.parquet`) into `dir`.
@@ -423,6 +458,8 @@ impl FieldRanges {
             }),
             scenario,
             sensor,
+            f1_hz: f1,
+            prior_f0_hz: None,
         })
     }
 
@@ -662,7 +699,7 @@ pub fn decide_case(cfg: &WorkspaceConfig, case: &Case) -> Result<Outcome> {
     let record = case_record(case)?;
     let ident = run_identify(
         cfg,
-        None,
+        case.prior_f0_hz,
         None,
         Some(if case.family.excitation == "crossing" {
             case.scenario.time.free_vibration_s
@@ -688,6 +725,7 @@ pub fn decide_case(cfg: &WorkspaceConfig, case: &Case) -> Result<Outcome> {
         f_tmd_hz: d.f_tmd_hz.map(|e| e.value),
         mass_ratio: d.modal_mass_ratio.map(|e| e.value),
         truth: case.truth,
+        prior_f0_hz: case.prior_f0_hz,
         evidence: d.evidence,
         spectrum_bound,
     })
