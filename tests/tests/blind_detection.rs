@@ -446,7 +446,8 @@ fn light_tuned_tmds_whose_pair_merges_are_found_on_ambient_records_by_their_spec
         "{hits} of 12 light tuned TMDs found ({hits_by_spectrum} by the spectrum test); \
          {false_alarms} of 12 bare spans called TMDs"
     );
-    // Without the spectrum test 6 of these 12 are found (11 with it, 5 by it); the README's
+    // Without the spectrum test 6 of these 12 are found (11 with it, 5 by it; since the set
+    // draws its higher mode, 12 and 7); the README's
     // limits table (seed 11) found 5 and 9 of 12 at the optimum for μ 0.005 and 0.01 before
     // it.
     assert!(hits >= 8, "{hits} of 12 found");
@@ -483,7 +484,8 @@ fn light_tuned_tmds_whose_pair_merges_are_found_on_hammer_tests_by_their_decays_
     // 1 bare span was called a TMD by the modes' pair test; with the damping ceiling and its
     // refitted calibration, 11 are found and 2 bare spans called TMDs (one by the ceiling,
     // none by the decay's spectrum); with the calibration refitted with the unfitted
-    // ceiling, 1.
+    // ceiling, 1; since the set draws its higher mode, 13 found (5 by the decay's
+    // spectrum) and 1 bare span called a TMD.
     assert!(hits >= 7, "{hits} of 16 found");
     assert!(
         hits_by_spectrum >= 2,
@@ -586,10 +588,11 @@ fn tuned_tmds_on_crossings_are_found_by_damping_where_the_spectrum_is_not_fitted
          ({bare_unfitted} without a fit; {false_alarms_off} with the ceilings off)"
     );
     // Measured: 18 found, 5 of them without a fit, 5 with both ceilings off; 3 bare crossings
-    // called TMDs, 1 without a fit, 1 with the ceilings off (before the set drew its higher
-    // mode: 6 without a fit, 4 with the ceilings off; none without a fit, 2 with them off;
-    // a pair beside the damped mode that takes turns leaves a record undecided) (a mass crossing a bare span smears its mode into a damped-looking one:
-    // crossings are the blind decision's weakest family, see the README).
+    // called TMDs, 1 without a fit, 1 with the ceilings off. Before the set drew its higher
+    // mode: 6 without a fit, 4 with the ceilings off; bare, none without a fit, 2 with them
+    // off. A pair beside the damped mode that takes turns leaves a record undecided; a mass
+    // crossing a bare span smears its mode into a damped-looking one: crossings are the
+    // blind decision's weakest family (the README).
     assert!(hits >= 15, "{hits} of 40 found");
     assert!(
         hits_unfitted >= 4,

@@ -99,7 +99,8 @@ pub enum Command {
     #[command(after_help = "Example:\n  spanlab validate --json")]
     Validate(ValidateArgs),
     /// Draw the labelled development set of the blind TMD decision from its spec, decide
-    /// every record blind and report accuracy by family, calibration and estimate errors.
+    /// every record blind (or with a prior on its bare f1: --prior-error) and report
+    /// accuracy by family, calibration and estimate errors.
     #[command(
         after_help = "Examples:\n  spanlab detection-set datasets/tmd-detection.toml --seed 2\n  spanlab detection-set datasets/tmd-detection.toml --records 200 --calibrate --json"
     )]

@@ -23,8 +23,9 @@
 //! log-normal prior about the other modes' median damping, are best.
 //!
 //! With a prior on f_s (`--f0-hz`), a pair must straddle it, f_s is the prior's, and the
-//! PSD split test scored against it joins as its clamped log-odds (`psd-split`), unless
-//! the pair's shapes differ. Without any pair, the most damped mode may be a merged pair:
+//! PSD split test scored against it joins (`psd-split`, [`psd_split_llr`]: its clamped
+//! log-odds where its peaks straddle the prior's band, beside the modes for a TMD only),
+//! unless the pair's shapes differ. Without any pair, the most damped mode may be a merged pair:
 //! its `damping` term, capped at 0 and less `single_mode_penalty`, raises doubt but does not
 //! decide; with two stations or more and one shape across its band, damping beyond natural
 //! modes' ceiling may (`damping-ceiling`, `natural_damping_ceiling`; where its spectrum
@@ -1001,15 +1002,34 @@ pub struct PsdSplit {
     pub peaks_hz: Option<(f64, f64)>,
 }
 
+/// The `psd-split` evidence from the test's clamped log-odds `t`. A TMD's pair straddles the
+/// structure's mode: both peaks lie outside the prior's band f_s (1 ± tolerance)
+/// (`straddles`; None when the score is the tail's or the trace's, without a pair of
+/// peaks). A peak inside the band is the bare mode itself, the other a mode above it (a
+/// bare span's close mode; a light TMD detuned high): no split. Beside the modes' evidence
+/// the split speaks only for a TMD, its absence saying nothing (light and detuned TMDs
+/// leave none the test sees: on the development draw with a prior, its negative side lost
+/// 93 of the TMDs the blind decision found and made no bare span more right). `alone`,
+/// where the modes decide nothing (they drift, a mass on the span), it decides both ways:
+/// a split for a TMD by its log-odds, anything else against one at `-limit`.
+fn psd_split_llr(t: f64, alone: bool, straddles: Option<bool>, limit: f64) -> f64 {
+    match (alone, straddles) {
+        (false, Some(false)) => 0.0,
+        (false, _) => t.max(0.0),
+        (true, Some(true) | None) if t > 0.0 => t,
+        (true, _) => -limit,
+    }
+}
+
 /// The decision from a record's identified modes (ascending, with shapes at `stations`
 /// structure channels), with an optional prior on the bare fundamental. `signals`, the
 /// structure channels the modes came from, let a winning pair be checked for drift
 /// ([`crate::drift`]; None: not checked). With a prior, the
 /// PSD split test scored against it (`psd`) joins the evidence as the log-odds of its
-/// score, clamped to `psd_llr_limit`, where its peaks straddle the prior's band, and only
-/// for a TMD (its absence says nothing of light TMDs): on a crossing, where the mass on the
-/// span makes the record's modes drift and an optimal TMD's heavily damped branch escapes
-/// SSI, it is the test that sees the split.
+/// score, clamped to `psd_llr_limit`, as [`psd_split_llr`] says: where its peaks straddle
+/// the prior's band, and beside the modes only for a TMD. On a crossing, where the mass on
+/// the span makes the record's modes drift and an optimal TMD's heavily damped branch
+/// escapes SSI, it is the test that sees the split, and decides alone.
 pub fn detect_tmd(
     modal: &ModalResult,
     signals: Option<StructureSignals<'_>>,
@@ -1043,22 +1063,10 @@ pub fn detect_tmd(
     // f_s (1 ± tolerance). A peak inside it is the bare mode itself, and the other a mode
     // above it (a close mode of a bare span; a light TMD detuned high), which is no split.
     let band = (p.f0_hz * (1.0 - p.tolerance), p.f0_hz * (1.0 + p.tolerance));
-    let unsplit = split
-        .peaks_hz
-        .filter(|&(lo, hi)| !(lo < band.0 && hi > band.1));
-    // Beside the modes' evidence its absence says nothing against a TMD: light and detuned
-    // ones leave no split the test sees (on the development draw with a prior, its negative
-    // side lost 93 of the TMDs that the blind decision found, and made no bare span more
-    // right). Where the modes drift (a mass on the span) it decides alone: a straddling
-    // split for a TMD by its log-odds, anything else (no split, or one that does not
-    // straddle the prior) against one at the clamp.
+    let straddles = split.peaks_hz.map(|(lo, hi)| lo < band.0 && hi > band.1);
+    let unsplit = split.peaks_hz.filter(|_| straddles == Some(false));
     let alone = d.verdict == Verdict::Undecided;
-    let t = match (alone, unsplit.is_some()) {
-        (false, true) => 0.0,
-        (false, false) => t.max(0.0),
-        (true, false) if t > 0.0 => t,
-        (true, _) => -c.psd_llr_limit,
-    };
+    let t = psd_split_llr(t, alone, straddles, c.psd_llr_limit);
     d.evidence.push(Evidence {
         test: "psd-split",
         llr: t,
@@ -1072,9 +1080,15 @@ pub fn detect_tmd(
             },
             match unsplit {
                 Some((lo, hi)) if split.score > 0.5 => format!(
-                    "; not counted for a TMD: its peaks at {lo:.2} and {hi:.2} Hz do not \
-                     straddle the prior's {:.2}–{:.2} Hz, as a TMD's pair does",
-                    band.0, band.1
+                    "; {}: its peaks at {lo:.2} and {hi:.2} Hz do not straddle the prior's \
+                     {:.2}–{:.2} Hz, as a TMD's pair does",
+                    if alone {
+                        "no split"
+                    } else {
+                        "not counted for a TMD"
+                    },
+                    band.0,
+                    band.1
                 ),
                 _ => String::new(),
             }
@@ -1090,9 +1104,9 @@ pub fn detect_tmd(
     }
     d.log_likelihood_ratio += t;
     d.probability = c.probability(d.log_likelihood_ratio);
-    // The split only adds for a TMD beside the modes, and alone a split for one has t > 0.
+    // Only a split for a TMD (t > 0) turns a decision into one for a TMD.
     let was = d.present;
-    d.present = d.probability >= 0.5;
+    d.present = was || (t > 0.0 && d.probability >= 0.5);
     if !was && d.present {
         // The modes gave no pair: the estimates are the PSD split's (no damping).
         let point = |v: f64| Estimate {
@@ -1750,6 +1764,23 @@ fn tmd_found(
 
 #[cfg(test)]
 mod tests {
+    /// The four cases of the PSD split's evidence: beside the modes, a split that does not
+    /// straddle the prior counts nothing, any other for a TMD only; alone, a split for a TMD
+    /// (straddling, or the tail's without peaks) by its log-odds, anything else at −3.
+    #[test]
+    fn the_psd_split_speaks_for_a_tmd_beside_the_modes_and_both_ways_alone() {
+        use super::psd_split_llr as f;
+        assert_eq!(f(2.5, false, Some(false), 3.0), 0.0);
+        assert_eq!(f(2.5, false, Some(true), 3.0), 2.5);
+        assert_eq!(f(-2.0, false, Some(true), 3.0), 0.0);
+        assert_eq!(f(1.5, false, None, 3.0), 1.5);
+        assert_eq!(f(2.5, true, Some(true), 3.0), 2.5);
+        assert_eq!(f(1.5, true, None, 3.0), 1.5);
+        assert_eq!(f(2.5, true, Some(false), 3.0), -3.0);
+        assert_eq!(f(-0.4, true, Some(true), 3.0), -3.0);
+        assert_eq!(f(-0.4, true, None, 3.0), -3.0);
+    }
+
     use super::*;
     use spanlab_modal::C64;
     use std::f64::consts::PI;

@@ -9,7 +9,8 @@ use crate::structure::{Place, Structure};
 
 /// The modal basis: circular frequencies, damping ratios and the mode shapes. For the beam
 /// φ_i(x) = √(2/(ρAL)) sin(iπx/L), so ∫ρA φ_i φ_j dx = δ_ij, with ω_i = (iπ/L)² √(EI/(ρA))
-/// (times the beam's `frequency_factors`), anywhere on the span; for a modal structure the mass-normalised shapes at its points.
+/// (times the beam's `frequency_factors`), anywhere on the span; for a modal structure the
+/// mass-normalised shapes at its points.
 #[derive(Debug, Clone)]
 pub struct Modes {
     omega_rad_per_s: Vec<f64>,

@@ -113,7 +113,10 @@ impl Beam {
 
     /// Mode `i`'s (1-based) entry of `frequency_factors`, 1 beyond the list.
     pub fn frequency_factor(&self, i: usize) -> f64 {
-        self.frequency_factors.get(i - 1).copied().unwrap_or(1.0)
+        i.checked_sub(1)
+            .and_then(|k| self.frequency_factors.get(k))
+            .copied()
+            .unwrap_or(1.0)
     }
 }
 
@@ -382,12 +385,11 @@ impl Scenario {
         for i in 2..=b.modes {
             let (below, f) = (b.mode_frequency_hz(i - 1), b.mode_frequency_hz(i));
             if f <= below {
+                // The entry that puts mode i down, or mode i − 1's up when i has none.
+                let k = (i - 1).min(b.frequency_factors.len().saturating_sub(1));
                 return Err(ModelError::field(
-                    format!(
-                        "beam.frequency_factors.{}",
-                        (i - 1).min(b.frequency_factors.len().saturating_sub(1))
-                    ),
-                    b.frequency_factor(i),
+                    format!("beam.frequency_factors.{k}"),
+                    b.frequency_factors[k],
                     format!(
                         "puts mode {i} ({f:.2} Hz) at or below mode {} ({below:.2} Hz): the \
                          modes must stay in ascending order",

@@ -112,7 +112,8 @@ pub struct FieldRanges {
     /// Structural damping ratio of the first mode (log-uniform).
     pub structural_damping: [f64; 2],
     /// Each other mode's damping over the first's, drawn per mode (log-uniform, within
-    /// `structural_damping`: every mode of the structure is damped within that range).
+    /// `structural_damping`; a crossing beam's modes past the second extend from it
+    /// stiffness-proportionally).
     pub other_mode_damping_factor: [f64; 2],
     /// The next bending mode's frequency over f1: the pinned beam's 4, a clamped beam's
     /// 2.76, between them a span's end restraint (drawn, so that no record tells its bare
@@ -292,7 +293,7 @@ impl DetectionSetSpec {
         Ok(())
     }
 
-    /// Draws and decides every case (in parallel), blind.
+    /// Draws and decides every case (in parallel), blind or with the spec's prior.
     pub fn evaluate(&self, cfg: &WorkspaceConfig, records: usize) -> Result<Vec<Outcome>> {
         (0..records)
             .into_par_iter()
@@ -346,11 +347,13 @@ impl FieldRanges {
             return Err("f1_hz: keep within [1, 15] Hz (the records are sampled at 128 Hz)".into());
         }
         if self.higher_mode_ratio[0] <= self.close_mode_ratio[1]
+            || self.higher_mode_ratio[1] >= 9.0
             || self.higher_mode_ratio[1] * self.f1_hz[1] >= 0.5 / DT_S
         {
             return Err(format!(
-                "higher_mode_ratio = {:?}: keep it above close_mode_ratio's top ({}) and its top \
-                 times f1_hz's top below the Nyquist frequency {} Hz, e.g. [2.6, 4.2]",
+                "higher_mode_ratio = {:?}: keep it above close_mode_ratio's top ({}), below 9 \
+                 (the third bending mode's 9 f1) and its top times f1_hz's top below the \
+                 Nyquist frequency {} Hz, e.g. [2.6, 4.2]",
                 self.higher_mode_ratio,
                 self.close_mode_ratio[1],
                 0.5 / DT_S
@@ -486,6 +489,8 @@ impl FieldRanges {
         tmd: Option<(f64, f64, f64)>,
     ) -> Result<Scenario> {
         let mut s = cfg.scenario.clone();
+        // The pinned beam's modes: the crossing's own factors are set below.
+        s.beam.frequency_factors.clear();
         let f_ref = spanlab_model::frozen_modes(
             &Scenario {
                 tmds: Vec::new(),
@@ -498,7 +503,11 @@ impl FieldRanges {
         let l = s.beam.length_m * (f_ref / f1).sqrt();
         s.beam.length_m = l;
         s.beam.damping_ratios = vec![xi_s, others.higher_damping_ratio];
-        s.beam.frequency_factors = vec![1.0, others.higher_ratio / 4.0];
+        // (A configured beam of one mode has no second to move.)
+        s.beam.frequency_factors = [1.0, others.higher_ratio / 4.0]
+            .into_iter()
+            .take(s.beam.modes)
+            .collect();
         s.stations = (0..stations)
             .map(|k| Station {
                 name: format!("S{}", k + 1),
@@ -694,7 +703,7 @@ pub fn case_record(case: &Case) -> Result<spanlab_data::Record> {
     measure(&case.id, &case.scenario, &case.labels(), &case.sensor)
 }
 
-/// Simulates, measures and decides one case blind.
+/// Simulates, measures and decides one case, blind or with its prior.
 pub fn decide_case(cfg: &WorkspaceConfig, case: &Case) -> Result<Outcome> {
     let record = case_record(case)?;
     let ident = run_identify(
