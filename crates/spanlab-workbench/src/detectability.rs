@@ -155,19 +155,24 @@ fn expected_first_eigenvalue(
         return first_eigenvalue(g.clone());
     };
     let factor = chol.l();
+    let one = C64::new(1.0, 0.0);
+    // Buffers for the draws: z, y = L z, and the running sum of y yᴴ.
+    let mut z = nalgebra::DVector::<C64>::zeros(l);
+    let mut y = nalgebra::DVector::<C64>::zeros(l);
+    let mut avg = DMatrix::<C64>::zeros(l, l);
     let mut sum = 0.0;
     for _ in 0..draws {
-        let mut avg = DMatrix::<C64>::zeros(l, l);
+        avg.fill(C64::new(0.0, 0.0));
         for _ in 0..k {
             // E[z zᴴ] = I: real and imaginary parts of variance 1/2.
-            let z = nalgebra::DVector::<C64>::from_fn(l, |_, _| {
+            for v in z.iter_mut() {
                 let (a, b): (f64, f64) = (StandardNormal.sample(rng), StandardNormal.sample(rng));
-                C64::new(a, b) * std::f64::consts::FRAC_1_SQRT_2
-            });
-            let y = &factor * z;
-            avg += &y * y.adjoint();
+                *v = C64::new(a, b) * std::f64::consts::FRAC_1_SQRT_2;
+            }
+            y.gemv(one, &factor, &z, C64::new(0.0, 0.0));
+            avg.gerc(one, &y, &y, one);
         }
-        sum += first_eigenvalue(avg / C64::new(k as f64, 0.0));
+        sum += first_eigenvalue(&avg / C64::new(k as f64, 0.0));
     }
     sum / draws as f64
 }

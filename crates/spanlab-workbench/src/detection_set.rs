@@ -232,6 +232,21 @@ fn log_uniform(rng: &mut ChaCha8Rng, [lo, hi]: [f64; 2]) -> f64 {
     uniform(rng, [lo.ln(), hi.ln()]).exp()
 }
 
+/// Case `index`'s stream of a draw's `seed`: the case's own draws (`salt` 0), or another
+/// set of them (`salt`: [`MODES_STREAM`], [`PRIOR_STREAM`]) that leaves those as they were.
+fn case_stream(seed: u64, salt: u64, index: usize) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(
+        (seed ^ salt)
+            .wrapping_mul(0x9e37_79b9_7f4a_7c15)
+            .wrapping_add(index as u64),
+    )
+}
+
+/// The salt of the stream the modes beside the first are drawn from.
+const MODES_STREAM: u64 = 0x6d6f_6465_7321;
+/// The salt of the stream a case's prior on f1 is drawn from.
+const PRIOR_STREAM: u64 = 0x0070_7269_6f72;
+
 const MODAL_MASS_KG: f64 = 1000.0;
 const DT_S: f64 = 1.0 / 128.0;
 
@@ -262,11 +277,7 @@ impl DetectionSetSpec {
     pub fn case(&self, cfg: &WorkspaceConfig, index: usize) -> Result<Case> {
         let mut case = self.ranges.case(cfg, &self.name, self.seed, index)?;
         if let Some(e) = self.prior_error {
-            let mut rng = ChaCha8Rng::seed_from_u64(
-                (self.seed ^ 0x0070_7269_6f72)
-                    .wrapping_mul(0x9e37_79b9_7f4a_7c15)
-                    .wrapping_add(index as u64),
-            );
+            let mut rng = case_stream(self.seed, PRIOR_STREAM, index);
             case.prior_f0_hz = Some(case.f1_hz * (1.0 + uniform(&mut rng, [-e, e])));
         }
         Ok(case)
@@ -365,10 +376,7 @@ impl FieldRanges {
     /// Draws case `index` of a field set called `name` with `seed` (the case's own stream
     /// of the seed: any subset of cases is drawn as in the whole set).
     pub fn case(&self, cfg: &WorkspaceConfig, name: &str, seed: u64, index: usize) -> Result<Case> {
-        let mut rng = ChaCha8Rng::seed_from_u64(
-            seed.wrapping_mul(0x9e37_79b9_7f4a_7c15)
-                .wrapping_add(index as u64),
-        );
+        let mut rng = case_stream(seed, 0, index);
         let with_tmd = rng.random_bool(self.tmd_fraction);
         let w = self.excitation_weights;
         let u = rng.random_range(0.0..w.iter().sum::<f64>());
@@ -415,11 +423,7 @@ impl FieldRanges {
         let id = format!("{name}-{index:05}");
         // The other modes' frequency and damping, from a stream of their own (the records'
         // other draws as before these were drawn).
-        let mut modes_rng = ChaCha8Rng::seed_from_u64(
-            (seed ^ 0x6d6f_6465_7321)
-                .wrapping_mul(0x9e37_79b9_7f4a_7c15)
-                .wrapping_add(index as u64),
-        );
+        let mut modes_rng = case_stream(seed, MODES_STREAM, index);
         let others = OtherModes {
             higher_ratio: uniform(&mut modes_rng, self.higher_mode_ratio),
             higher_damping_ratio: self.other_mode_damping(&mut modes_rng, xi_s),
@@ -443,7 +447,13 @@ impl FieldRanges {
             } else {
                 uniform(&mut rng, self.hammer_s)
             };
-            s.scenario(&mut rng, excitation, duration, noise_ug, snr_db)
+            s.scenario(
+                &mut rng,
+                excitation,
+                duration,
+                sensor.noise_psd_m2_per_s4_per_hz(),
+                snr_db,
+            )
         };
         Ok(Case {
             id,
@@ -565,7 +575,7 @@ impl ModalSpan {
         rng: &mut ChaCha8Rng,
         excitation: &str,
         duration_s: f64,
-        noise_ug: f64,
+        noise_psd_m2_per_s4_per_hz: f64,
         snr_db: f64,
     ) -> Scenario {
         use std::f64::consts::PI;
@@ -618,7 +628,7 @@ impl ModalSpan {
         }
         // The force level that puts the bare first mode's acceleration peak snr_db above the
         // noise floor: |A| = φ_s φ_F / (2 ξ M) at resonance, two forces.
-        let noise_psd = (noise_ug * 1e-6 * spanlab_model::STANDARD_GRAVITY_M_PER_S2).powi(2);
+        let noise_psd = noise_psd_m2_per_s4_per_hz;
         let phi_f = (PI * points[self.stations].1).sin();
         let accelerance = phi_f / (2.0 * self.xi_s * MODAL_MASS_KG);
         let target_psd = noise_psd * 10f64.powf(snr_db / 10.0);
