@@ -386,8 +386,13 @@ pub fn detection_set(
          spectrum (> 0: the spectrum's shape shows the TMD; on record: the record's own \
          statistic at that peak > 0):"
     );
-    out!(
-        "{:<10} {:>8} {:>9} {:>10} {:>8} {:>9} {:>8} {:>10}",
+    // One format for the header and the rows.
+    macro_rules! bound_row {
+        ($($cell:expr),+) => {
+            out!("{:<10} {:>8} {:>9} {:>10} {:>8} {:>9} {:>8} {:>10}", $($cell),+)
+        };
+    }
+    bound_row!(
         "family",
         "records",
         "stat > 0",
@@ -398,8 +403,7 @@ pub fn detection_set(
         "median"
     );
     for b in &rep.spectrum_bound {
-        out!(
-            "{:<10} {:>8} {:>9} {:>10} {:>8} {:>9} {:>8} {:>10}",
+        bound_row!(
             b.family,
             b.records,
             b.positive,

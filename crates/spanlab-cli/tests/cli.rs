@@ -22,6 +22,18 @@ fn json(args: &[&str]) -> serde_json::Value {
     serde_json::from_slice(&out.stdout).expect("JSON on stdout")
 }
 
+/// Runs `args`, which must fail with status 1 and a message on stderr holding each of
+/// `words`; returns the message.
+fn fails_naming(args: &[&str], words: &[&str]) -> String {
+    let r = spanlab(args);
+    let err = String::from_utf8_lossy(&r.stderr).into_owned();
+    assert_eq!(r.status.code(), Some(1), "{args:?}: {err}");
+    for w in words {
+        assert!(err.contains(w), "{args:?}: no {w:?} in {err}");
+    }
+    err
+}
+
 fn floats(v: &serde_json::Value) -> Vec<f64> {
     v.as_array()
         .expect("array")
@@ -142,52 +154,42 @@ fn den_hartog_tmd_absorbs_more_than_the_as_built_one() {
 fn bad_input_is_an_error_naming_the_key_and_leaves_no_file() {
     let out = scratch("never.csv");
     let o = out.to_str().expect("utf8");
-    let r = spanlab(&["simulate", "--out", o, "--set", "tmds.0.position_m=9"]);
-    assert_eq!(r.status.code(), Some(1));
-    let err = String::from_utf8_lossy(&r.stderr);
-    assert!(
-        err.contains("tmds.0.position_m") && err.contains("inside the span"),
-        "{err}"
+    fails_naming(
+        &["simulate", "--out", o, "--set", "tmds.0.position_m=9"],
+        &["tmds.0.position_m", "inside the span"],
     );
     assert!(!out.exists());
-
-    let r = spanlab(&["eigen", "--set", "beam.lenght_m=3"]);
-    assert_eq!(r.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&r.stderr).contains("lenght_m"));
-
-    let r = spanlab(&["--config", "/nonexistent/workspace.toml", "eigen"]);
-    assert_eq!(r.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&r.stderr).contains("/nonexistent/workspace.toml"));
-
-    let r = spanlab(&[
-        "simulate",
-        "--out",
-        o,
-        "--solver",
-        "paper",
-        "--set",
-        "beam.modes=8",
-    ]);
-    assert_eq!(r.status.code(), Some(1));
-    let e = String::from_utf8_lossy(&r.stderr);
-    assert!(
-        e.contains("too coarse for beam.modes = 8") && e.contains("Nyquist"),
-        "{e}"
+    fails_naming(&["eigen", "--set", "beam.lenght_m=3"], &["lenght_m"]);
+    fails_naming(
+        &["--config", "/nonexistent/workspace.toml", "eigen"],
+        &["/nonexistent/workspace.toml"],
+    );
+    fails_naming(
+        &[
+            "simulate",
+            "--out",
+            o,
+            "--solver",
+            "paper",
+            "--set",
+            "beam.modes=8",
+        ],
+        &["too coarse for beam.modes = 8", "Nyquist"],
     );
 
     // A prior's error outside [0, 0.5) names the flag and the range.
     let spec = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../datasets/tmd-detection.toml");
-    let r = spanlab(&[
-        "detection-set",
-        spec.to_str().expect("path"),
-        "--records",
-        "2",
-        "--prior-error",
-        "0.7",
-    ]);
-    assert_eq!(r.status.code(), Some(1));
-    let e = String::from_utf8_lossy(&r.stderr);
-    assert!(e.contains("--prior-error") && e.contains("[0, 0.5)"), "{e}");
+    fails_naming(
+        &[
+            "detection-set",
+            spec.to_str().expect("path"),
+            "--records",
+            "2",
+            "--prior-error",
+            "0.7",
+        ],
+        &["--prior-error", "[0, 0.5)"],
+    );
 }
 
 #[test]
@@ -241,9 +243,10 @@ fn a_config_file_is_read_and_validated() {
     // A config that omits [[tmds]] has none; three modes are kept.
     assert_eq!(floats(&v["with_tmd"]["frequencies_hz"]).len(), 3);
     std::fs::write(&cfg, "[beam]\nmodes = \"two\"\n").expect("write");
-    let r = spanlab(&["--config", cfg.to_str().expect("utf8"), "eigen"]);
-    assert_eq!(r.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&r.stderr).contains("light.toml"));
+    fails_naming(
+        &["--config", cfg.to_str().expect("utf8"), "eigen"],
+        &["light.toml"],
+    );
 }
 
 #[test]
@@ -383,11 +386,8 @@ fn analyze_errors_name_the_file_the_line_and_the_fix() {
     for (name, body, needle) in cases {
         let p = scratch(name);
         std::fs::write(&p, body).expect("write");
-        let r = spanlab(&["analyze", p.to_str().expect("utf8")]);
-        assert_eq!(r.status.code(), Some(1), "{name}");
-        let err = String::from_utf8_lossy(&r.stderr);
+        let err = fails_naming(&["analyze", p.to_str().expect("utf8")], &[needle]);
         assert!(err.contains(name) || needle == "--fs", "{name}: {err}");
-        assert!(err.contains(needle), "{name}: {err}");
     }
 }
 
@@ -522,13 +522,14 @@ fn dataset_features_and_sweep_commands_write_their_tables() {
                 == 3
         );
     }
-    let r = spanlab(&[
-        "sweep",
-        "--out",
-        sw.to_str().expect("utf8"),
-        "--shard",
-        "2/2",
-    ]);
-    assert_eq!(r.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&r.stderr).contains("0 <= i < n"));
+    fails_naming(
+        &[
+            "sweep",
+            "--out",
+            sw.to_str().expect("utf8"),
+            "--shard",
+            "2/2",
+        ],
+        &["0 <= i < n"],
+    );
 }
