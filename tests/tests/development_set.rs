@@ -7,8 +7,10 @@
 //! Not held on crossings, which do tell: every crossing's mass is the paper's 27 kg per
 //! 5.83 m of span, so its loudness is fixed by the span, and a TMD, which holds the
 //! resonant build-up, makes it quieter (P(TMD record louder) 0.39 over the stations'
-//! largest |a| on 400 crossings of this seed). The blind decision reads no absolute level;
-//! a classifier trained on the sweep's level columns may.
+//! largest |a| on 400 crossings of this seed; 0.47 with the mass drawn over 0.1–10 times
+//! that: loudness there reads the TMD's damping of the free vibration that the mass's entry
+//! and exit set off). The blind decision reads no absolute level; a classifier trained on
+//! the sweep's level columns may.
 
 use std::path::PathBuf;
 

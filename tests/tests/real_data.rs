@@ -27,10 +27,10 @@ fn hammer_record_gives_the_fundamental_and_its_free_decay_damping() {
         r.fs_hz
     );
     for c in &r.channels {
-        let psd = AnalysisConfig::default()
-            .psd(&c.samples, r.fs_hz)
-            .expect("psd");
-        let fund = Fundamental::of(&c.samples, r.fs_hz, &psd).expect("fundamental");
+        let an = AnalysisConfig::default();
+        let psd = an.psd(&c.samples, r.fs_hz).expect("psd");
+        let resolution_hz = an.resolution_hz(r.fs_hz, c.samples.len());
+        let fund = Fundamental::of(&c.samples, r.fs_hz, &psd, resolution_hz).expect("fundamental");
         let f1 = fund.frequency_hz.expect("peak");
         assert!((11.5..12.5).contains(&f1), "{}: fundamental {f1}", c.name);
         let d = fund.free_decay.expect("fit");
@@ -148,10 +148,10 @@ fn footbridge_a_has_two_modes_of_different_shape_near_11_9_and_17_3_hz() {
     // Independent check of the fundamental: the PSD peak and the envelope fit of its free
     // decay on each channel (spanlab-signal, one channel at a time).
     for c in &r.channels {
-        let psd = AnalysisConfig::default()
-            .psd(&c.samples, r.fs_hz)
-            .expect("psd");
-        let fund = Fundamental::of(&c.samples, r.fs_hz, &psd).expect("fundamental");
+        let an = AnalysisConfig::default();
+        let psd = an.psd(&c.samples, r.fs_hz).expect("psd");
+        let resolution_hz = an.resolution_hz(r.fs_hz, c.samples.len());
+        let fund = Fundamental::of(&c.samples, r.fs_hz, &psd, resolution_hz).expect("fundamental");
         let fit = fund.free_decay.expect("fit");
         assert!(
             (fund.frequency_hz.expect("f") - m1.frequency_hz).abs() < 0.15,

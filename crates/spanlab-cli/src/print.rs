@@ -301,6 +301,12 @@ pub fn detection_set(
             .map_err(|m| spanlab_workbench::error::invalid(format!("--prior-error: {m}")))?;
     }
     let n = a.records.unwrap_or(spec.records);
+    if n == 0 {
+        return Err(spanlab_workbench::error::invalid(match a.records {
+            Some(_) => "--records 0: give at least 1 record".to_string(),
+            None => format!("{}: records = 0: give at least 1", a.spec.display()),
+        }));
+    }
     if let Some(dir) = &a.write_records {
         spec.write_records(cfg, n, dir)?;
     }
@@ -422,13 +428,16 @@ pub fn detection_set(
 pub fn features(cfg: &WorkspaceConfig, a: &FeaturesArgs, as_json: bool, log: Log) -> Result<()> {
     use spanlab_workbench::analyze::{feature_runs, run_identify};
     let ident = run_identify(cfg, a.input.f0_hz, a.input.f0_tolerance, a.input.tail_s)?;
-    let runs = feature_runs(
-        cfg,
-        &a.input.read.load_request(),
-        ident,
-        a.record_out.is_some(),
-        log,
+    let load = a.input.read.load_request();
+    spanlab_workbench::load::check_outputs(
+        &[
+            ("--out", Some(a.out.as_path())),
+            ("--record-out", a.record_out.as_deref()),
+        ],
+        &load,
+        &[],
     )?;
+    let runs = feature_runs(cfg, &load, ident, a.record_out.is_some(), log)?;
     let refs: Vec<_> = runs.iter().collect();
     let rows = spanlab_workbench::features::rows(cfg, &refs, a.window_s)?;
     spanlab_workbench::features::write(&rows, &a.out)?;

@@ -533,3 +533,231 @@ fn dataset_features_and_sweep_commands_write_their_tables() {
         &["0 <= i < n"],
     );
 }
+
+#[test]
+fn outputs_that_clash_or_cannot_be_written_fail_before_any_is_written() {
+    let rec = scratch("clash-rec.csv");
+    let r = spanlab(&["simulate", "--out", rec.to_str().expect("utf8")]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let before = std::fs::read(&rec).expect("record");
+    let p = |name: &str| scratch(name).to_str().expect("utf8").to_string();
+    let (recs, x, d) = (
+        rec.to_str().expect("utf8"),
+        p("clash-x.csv"),
+        p("clash-d.png"),
+    );
+    // An output that is an input, or two outputs that are one file (spelt another way too).
+    fails_naming(&["analyze", recs, "--out", recs], &["read as input"]);
+    fails_naming(&["modes", recs, "--out", recs], &["read as input"]);
+    fails_naming(&["monitor", recs, "--out", recs], &["read as input"]);
+    assert_eq!(
+        std::fs::read(&rec).expect("record"),
+        before,
+        "the input was replaced"
+    );
+    let dotted = format!("{}/./clash-x.csv", scratch("").display());
+    fails_naming(
+        &["simulate", "--out", &x, "--rrd", &dotted],
+        &["both --out and --rrd"],
+    );
+    fails_naming(
+        &["monitor", recs, "--out", &x, "--figure", &x],
+        &["both --out and --figure"],
+    );
+    fails_naming(
+        &["features", recs, "--out", &x, "--record-out", &x],
+        &["both --out and --record-out"],
+    );
+    // An output that cannot be written stops the run before any other is written.
+    #[cfg(target_os = "linux")]
+    {
+        fails_naming(
+            &["simulate", "--out", &x, "--rrd", "/proc/x.rrd"],
+            &["/proc/x.rrd", "folder you can write"],
+        );
+        fails_naming(
+            &["modes", recs, "--out", &d, "--rrd", "/proc/x.rrd"],
+            &["/proc/x.rrd"],
+        );
+        let sw = p("clash-sweep");
+        fails_naming(
+            &["sweep", "--out", &sw, "--n", "2", "--rrd", "/proc/x.rrd"],
+            &["/proc/x.rrd"],
+        );
+        assert!(!scratch("clash-sweep").exists());
+    }
+    assert!(!scratch("clash-x.csv").exists() && !scratch("clash-d.png").exists());
+}
+
+#[test]
+fn specs_manifests_and_records_with_impossible_values_name_the_file_and_the_field() {
+    let put = |name: &str, body: &str| {
+        let p = scratch(name);
+        std::fs::write(&p, body).expect("write");
+        p.to_str().expect("utf8").to_string()
+    };
+    // Values each finite whose product is not (before: a panic, status 101).
+    fails_naming(
+        &["eigen", "--set", "beam.length_m=1e-200"],
+        &["beam", "no finite, positive frequency"],
+    );
+    // A lab sweep spec: a range low first, a share in [0, 1], a grid with values, cases.
+    let out = scratch("spec-out");
+    let o = out.to_str().expect("utf8");
+    for (body, words) in [
+        (
+            "n = 2\nmass_kg = [50.0, 10.0]\n",
+            &["mass_kg", "low <= high"][..],
+        ),
+        ("n = 2\ntmd_fraction = 1.5\n", &["tmd_fraction", "[0, 1]"]),
+        (
+            "[grid]\nmass_kg = []\nspeed_m_per_s = [0.3]\ntmd_present = [true]\n",
+            &["[grid]", "at least one value"],
+        ),
+        ("n = 0\n", &["n = 0", "at least 1"]),
+    ] {
+        let spec = put("lab-spec.toml", body);
+        let mut w = words.to_vec();
+        w.push("lab-spec.toml");
+        fails_naming(&["sweep", "--spec", &spec, "--out", o], &w);
+    }
+    fails_naming(&["sweep", "--out", o, "--n", "0"], &["--n 0"]);
+    assert!(!out.exists());
+    // A field spec's free-vibration and level ranges, its damping in fractions.
+    let field = std::fs::read_to_string(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../datasets/tmd-detection.toml"),
+    )
+    .expect("spec");
+    let edit = |key: &str, value: &str| {
+        field
+            .lines()
+            .map(|l| {
+                if l.starts_with(&format!("{key} =")) {
+                    format!("{key} = {value}")
+                } else {
+                    l.to_string()
+                }
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    for (key, value) in [
+        ("crossing_tail_s", "[3.0, -1.0]"),
+        ("snr_db", "[40.0, 20.0]"),
+        ("structural_damping", "[0.002, 2.0]"),
+    ] {
+        let spec = put("field-spec.toml", &edit(key, value));
+        fails_naming(
+            &["detection-set", &spec, "--records", "2"],
+            &["field-spec.toml", key],
+        );
+    }
+    let spec = put("field-spec.toml", &field);
+    fails_naming(
+        &["detection-set", &spec, "--records", "0"],
+        &["--records 0"],
+    );
+    // A manifest without records, or with a time that is not one.
+    let m = put("empty.toml", "name = \"x\"\nrecords = []\n");
+    fails_naming(&["analyze", &m], &["empty.toml", "no records"]);
+    let body: String = (0..600)
+        .map(|k| format!("{},{}\n", k as f64 / 100.0, ((k * 7) % 11) as f64))
+        .collect();
+    let rec = put("ok.csv", &format!("time_s,acc_L1_m_per_s2\n{body}"));
+    let m = put(
+        "nan.toml",
+        "name = \"x\"\n[[records]]\nfile = \"ok.csv\"\nlabels = { time_s = nan }\n",
+    );
+    fails_naming(
+        &["monitor", &m, "--out", &put("m.csv", "")],
+        &["records.0.labels.time_s"],
+    );
+    // A rate that contradicts the time column; picks outside the band; a dead record.
+    fails_naming(
+        &["analyze", &rec, "--fs", "200"],
+        &["ok.csv", "--fs", "100.0000 Hz"],
+    );
+    fails_naming(
+        &["modes", &rec, "--pick", "1000"],
+        &["--pick", "analysed band"],
+    );
+    let zeros: String = (0..600)
+        .map(|k| format!("{},0\n", k as f64 / 100.0))
+        .collect();
+    let dead = put("dead.csv", &format!("time_s,acc_L1_m_per_s2\n{zeros}"));
+    fails_naming(&["analyze", &dead], &["dead.csv", "L1", "constant"]);
+    // A gap is not resampled.
+    let gap: String = (0..600)
+        .map(|k| format!("{},{}\n", k as f64 / 100.0, (k % 7) as f64))
+        .chain((0..600).map(|k| format!("{},{}\n", 100.0 + k as f64 / 100.0, (k % 7) as f64)))
+        .collect();
+    let gap = put("gap.csv", &format!("time_s,acc_L1_m_per_s2\n{gap}"));
+    fails_naming(
+        &["analyze", &gap, "--resample"],
+        &["gap.csv", "a gap of", "split the record"],
+    );
+}
+
+#[test]
+fn monitoring_records_without_a_tmd_still_draws_its_figure() {
+    // No record with a TMD estimate is a monitoring outcome, not an error.
+    let a = scratch("quiet-a.csv");
+    let r = spanlab(&[
+        "simulate",
+        "--out",
+        a.to_str().expect("utf8"),
+        "--tmd",
+        "none",
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let b = scratch("quiet-b.csv");
+    std::fs::copy(&a, &b).expect("copy");
+    let (table, png) = (scratch("quiet.csv"), scratch("quiet.png"));
+    let r = spanlab(&[
+        "monitor",
+        a.to_str().expect("utf8"),
+        b.to_str().expect("utf8"),
+        "--out",
+        table.to_str().expect("utf8"),
+        "--figure",
+        png.to_str().expect("utf8"),
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert_eq!(&std::fs::read(&png).expect("figure")[..4], b"\x89PNG");
+}
+
+#[test]
+fn a_pipelines_blind_load_stage_gives_features_without_an_identify_stage() {
+    let body: String = (0..1200)
+        .map(|k| {
+            let t = k as f64 / 100.0;
+            format!("{t},{}\n", (2.0 * std::f64::consts::PI * 7.0 * t).sin())
+        })
+        .collect();
+    let rec = scratch("blind-load.csv");
+    std::fs::write(&rec, format!("time_s,acc_L1_m_per_s2\n{body}")).expect("record");
+    let pipeline = scratch("blind-load.toml");
+    std::fs::write(
+        &pipeline,
+        format!(
+            "name = \"p\"\ndescription = \"blind load\"\n\n[[stage]]\nkind = \"load\"\nid = \"m\"\n\
+             file = \"{}\"\n\n[[stage]]\nkind = \"features\"\nfile = \"f.csv\"\n",
+            rec.display()
+        ),
+    )
+    .expect("pipeline");
+    let out = scratch("blind-load-out");
+    let r = spanlab(&[
+        "run",
+        pipeline.to_str().expect("utf8"),
+        "--out",
+        out.to_str().expect("utf8"),
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    // The record's own fundamental, 7 Hz, in the row.
+    let table = std::fs::read_to_string(out.join("f.csv")).expect("features");
+    let (head, row) = table.split_once('\n').expect("rows");
+    let k = head.split(',').position(|c| c == "f0_hz").expect("f0_hz");
+    let f0: f64 = row.split(',').nth(k).expect("cell").parse().expect("f0");
+    assert!((f0 - 7.0).abs() < 0.1, "{f0}");
+}

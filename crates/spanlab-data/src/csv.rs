@@ -17,6 +17,8 @@ pub fn read_csv(path: &Path, opts: &ReadOptions) -> Result<Record, DataError> {
 }
 
 pub(crate) fn parse_csv(path: &Path, text: &str, opts: &ReadOptions) -> Result<Record, DataError> {
+    // A UTF-8 byte-order mark (spreadsheets' "CSV UTF-8") is not part of the first name.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut lines = text
         .lines()
         .enumerate()

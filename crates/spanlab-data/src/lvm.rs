@@ -52,13 +52,43 @@ pub(crate) fn parse_lvm(path: &Path, text: &str, opts: &ReadOptions) -> Result<R
         .find(|l| l.starts_with("Y_Unit_Label"))
     {
         Some(l) => {
-            let label = l.split(',').nth(1).unwrap_or("").trim();
-            Unit::parse(label).ok_or_else(|| {
+            // One label per channel: each must be known, and all the same (the record
+            // carries one unit).
+            let labels: Vec<&str> = l
+                .split(',')
+                .skip(1)
+                .map(str::trim)
+                .filter(|s| !s.is_empty())
+                .collect();
+            let mut units = Vec::new();
+            for label in &labels {
+                units.push(Unit::parse(label).ok_or_else(|| {
+                    DataError::at(
+                        path,
+                        None,
+                        Some("Y_Unit_Label"),
+                        format!("unknown unit `{label}`: spanlab reads g or m/s2"),
+                    )
+                })?);
+            }
+            if units.windows(2).any(|w| w[0] != w[1]) {
+                return Err(DataError::at(
+                    path,
+                    None,
+                    Some("Y_Unit_Label"),
+                    format!(
+                        "the channels are in different units ({}): spanlab reads one unit per \
+                         file; re-export them all in g or all in m/s2",
+                        labels.join(", ")
+                    ),
+                ));
+            }
+            units.first().copied().ok_or_else(|| {
                 DataError::at(
                     path,
                     None,
                     Some("Y_Unit_Label"),
-                    format!("unknown unit `{label}`: spanlab reads g or m/s2"),
+                    "no unit label: give g or m/s2 for each channel",
                 )
             })?
         }

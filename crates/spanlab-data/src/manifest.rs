@@ -58,6 +58,27 @@ pub fn read_manifest(path: &Path) -> Result<Manifest, DataError> {
             format!("{}: fix the manifest", e.message()),
         )
     })?;
+    if m.records.is_empty() {
+        return Err(DataError::at(
+            path,
+            None,
+            None,
+            "no records: list at least one as [[records]] with its `file`",
+        ));
+    }
+    if let Some((k, t)) = m
+        .records
+        .iter()
+        .enumerate()
+        .find_map(|(k, r)| r.labels.time_s.filter(|t| !t.is_finite()).map(|t| (k, t)))
+    {
+        return Err(DataError::at(
+            path,
+            None,
+            Some(&format!("records.{k}.labels.time_s")),
+            format!("{t} is not a time: give the record's time in seconds, or leave it out"),
+        ));
+    }
     let dir = path.parent().unwrap_or(Path::new("."));
     for r in &mut m.records {
         r.file = dir.join(&r.file);

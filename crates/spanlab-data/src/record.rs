@@ -150,6 +150,26 @@ pub(crate) fn time_base(
             worst = (dev, k);
         }
     }
+    // A gap (a step over 5 times the median: 4 samples or more missing in a row) is not
+    // jitter: resampling would invent the samples in it, and the mean step it distorts
+    // would alias the record. (A wireless sensor's dropped sample or three are resampled.)
+    let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    steps.sort_by(f64::total_cmp);
+    let median = steps[steps.len() / 2];
+    if let Some(k) = (1..n).find(|&k| t[k] - t[k - 1] > 5.0 * median) {
+        return Err(DataError::at(
+            path,
+            Some(first_line + k),
+            Some("time_s"),
+            format!(
+                "a gap of {:.6} s (from {} to {}) against the median step {median:.6} s: split \
+                 the record at the gap (resampling would invent the samples in it)",
+                t[k] - t[k - 1],
+                t[k - 1],
+                t[k]
+            ),
+        ));
+    }
     if worst.0 > MAX_JITTER && !resample {
         let k = worst.1;
         return Err(DataError::at(
@@ -166,11 +186,15 @@ pub(crate) fn time_base(
         ));
     }
     let resampled = worst.0 > MAX_JITTER;
+    // Resampled onto the median step: dropped samples lengthen the mean one.
+    let dt = if resampled { median } else { dt };
     if resampled {
+        // (A span of a whole number of steps, printed in decimals, is not one step short.)
+        let m = ((t[n - 1] - t[0]) / dt + 1e-6).floor() as usize + 1;
         for ch in channels.iter_mut() {
-            let mut out = Vec::with_capacity(n);
+            let mut out = Vec::with_capacity(m);
             let mut j = 0;
-            for k in 0..n {
+            for k in 0..m {
                 let tk = t[0] + k as f64 * dt;
                 while j + 2 < n && t[j + 1] < tk {
                     j += 1;
@@ -210,11 +234,25 @@ pub(crate) fn finish(
         ));
     }
     let (fs, time_base) = match (time_col, opts.fs_hz) {
-        (Some(tc), _) => {
+        (Some(tc), given) => {
             let t = data.remove(tc);
             let mut names = names.clone();
             names.remove(tc);
             let r = time_base(path, &t, first_line, opts.resample, &mut data)?;
+            if let Some(fs) = given
+                && (!fs.is_finite() || (fs / r.0 - 1.0).abs() > 0.01)
+            {
+                return Err(DataError::at(
+                    path,
+                    None,
+                    Some("time_s"),
+                    format!(
+                        "the time column gives {:.4} Hz, but --fs says {fs} Hz: drop --fs (it is \
+                         for files without a time column) or fix the time column",
+                        r.0
+                    ),
+                ));
+            }
             return build(path, names, data, r.0, r.1, unit);
         }
         (None, Some(fs)) if fs.is_finite() && fs > 0.0 => (fs, TimeBase::Given),

@@ -96,7 +96,9 @@ fn printed_time_rounding_is_tolerated_and_jitter_reported_or_resampled() {
         panic!("column")
     };
     assert!(jitter > 0.0 && jitter < 0.01 && !resampled);
-    // Uneven sampling resampled on request, linear in between.
+    // Uneven sampling resampled on request onto the median step, linear in between: the
+    // sample dropped at 0.02 s is filled, and the rate is the sensor's 100 Hz, not the mean
+    // step's 75 Hz.
     let p = write("uneven2.csv", b"time_s,a\n0,0\n0.01,1\n0.03,3\n0.04,4\n");
     let r = read_record(
         &p,
@@ -107,10 +109,30 @@ fn printed_time_rounding_is_tolerated_and_jitter_reported_or_resampled() {
     )
     .expect("resampled");
     let s = &r.channels[0].samples;
+    assert!((r.fs_hz - 100.0).abs() < 1e-9, "{}", r.fs_hz);
+    assert_eq!(s.len(), 5, "{s:?}");
     assert!(
-        (s[1] - 4.0 / 3.0).abs() < 1e-12 && (s[2] - 8.0 / 3.0).abs() < 1e-12,
+        s.iter()
+            .enumerate()
+            .all(|(k, v)| (v - k as f64).abs() < 1e-9),
         "{s:?}"
     );
+    // A gap is not resampled: it would invent the samples in it.
+    let gap: String = (0..20)
+        .map(|k| format!("{},{}\n", k as f64 * 0.01, k))
+        .chain((0..20).map(|k| format!("{},{}\n", 1.0 + k as f64 * 0.01, k)))
+        .collect();
+    let p = write("gap.csv", format!("time_s,a\n{gap}").as_bytes());
+    let e = read_record(
+        &p,
+        &ReadOptions {
+            resample: true,
+            ..ReadOptions::default()
+        },
+    )
+    .expect_err("gap")
+    .to_string();
+    assert!(e.contains("a gap of") && e.contains("line 22"), "{e}");
 }
 
 const LVM: &str = "LabVIEW Measurement,\nSeparator,Comma\n***End_of_Header***,\n,\nChannels,2,,\nY_Unit_Label,g,g,\nDelta_X,0.001,0.001,\n***End_of_Header***,,,\nX_Value,Acceleration_0,Acceleration_1,Comment\n";
@@ -144,6 +166,34 @@ fn lvm_reads_names_units_and_rate() {
         &ReadOptions::default(),
     );
     assert!(e.contains("unknown unit `furlongs`"), "{e}");
+    // Each channel's label counts: a second channel in another unit is refused, not read
+    // in the first one's (9.81 times off), and an unknown second label is named.
+    for (labels, needle) in [
+        ("Y_Unit_Label,m/s2,g", "different units (m/s2, g)"),
+        ("Y_Unit_Label,g,furlongs", "unknown unit `furlongs`"),
+    ] {
+        let e = err(
+            "units.lvm",
+            &LVM.replace("Y_Unit_Label,g,g", labels),
+            &ReadOptions::default(),
+        );
+        assert!(e.contains(needle) && e.contains("Y_Unit_Label"), "{e}");
+    }
+}
+
+#[test]
+fn a_spreadsheets_byte_order_mark_is_not_part_of_the_first_name() {
+    let body: String = (0..300)
+        .map(|k| format!("{},{}\n", k as f64 / 100.0, (k % 5) as f64))
+        .collect();
+    let p = write(
+        "bom.csv",
+        format!("\u{feff}time_s,acc_L1_m_per_s2\n{body}").as_bytes(),
+    );
+    let r = read_record(&p, &ReadOptions::default()).expect("BOM read");
+    assert_eq!(r.channels.len(), 1);
+    assert_eq!(r.channels[0].name, "L1");
+    assert!((r.fs_hz - 100.0).abs() < 1e-9);
 }
 
 /// Random bytes and mutated valid files (truncated, wrong separators, huge numbers, duplicate

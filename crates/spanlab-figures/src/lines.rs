@@ -178,6 +178,12 @@ fn draw_panel<DB: DrawingBackend>(
         let mut first = true;
         for run in finite_runs(&s.x, &s.y) {
             let run: Vec<(f64, f64)> = run.into_iter().filter(|(x, _)| in_x(*x)).collect();
+            // A lone finite point between gaps makes no line: draw it as a dot.
+            if let [point] = run[..] {
+                chart
+                    .draw_series([Circle::new(point, 3, c.filled())])
+                    .map_err(|e| err(e.to_string()))?;
+            }
             let drawn = if s.dashed {
                 chart.draw_series(DashedLineSeries::new(run, 8, 5, style))
             } else {
@@ -192,7 +198,8 @@ fn draw_panel<DB: DrawingBackend>(
             }
         }
     }
-    if p.series.iter().any(|s| !s.label.is_empty()) {
+    let drawn = |s: &Series| s.x.iter().zip(&s.y).any(|(x, y)| y.is_finite() && in_x(*x));
+    if p.series.iter().any(|s| !s.label.is_empty() && drawn(s)) {
         chart
             .configure_series_labels()
             .position(SeriesLabelPosition::UpperRight)

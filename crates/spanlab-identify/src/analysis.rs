@@ -114,6 +114,12 @@ impl AnalysisConfig {
         }
     }
 
+    /// The frequency resolution of [`AnalysisConfig::psd`] on `n` samples at `fs_hz`: 1/T
+    /// of its segments, in Hz (twice its line spacing, the FFT being padded 2×).
+    pub fn resolution_hz(&self, fs_hz: f64, n: usize) -> f64 {
+        fs_hz / self.welch(fs_hz, n).nperseg as f64
+    }
+
     /// The Welch PSD of `x` sampled at `fs_hz` with [`AnalysisConfig::welch`].
     pub fn psd(&self, x: &[f64], fs_hz: f64) -> Result<Spectrum, SignalError> {
         welch(x, fs_hz, &self.welch(fs_hz, x.len()))
@@ -203,9 +209,15 @@ pub struct Fundamental {
 }
 
 impl Fundamental {
-    /// From a record `x` sampled at `fs_hz` and its PSD.
-    pub fn of(x: &[f64], fs_hz: f64, psd: &Spectrum) -> Result<Self, SignalError> {
-        let f1 = lowest_peak_hz(psd, 1.0, (0.4 * fs_hz).min(100.0), 10.0);
+    /// From a record `x` sampled at `fs_hz` and its PSD, whose window resolves
+    /// `resolution_hz` (1/T of its segments).
+    pub fn of(
+        x: &[f64],
+        fs_hz: f64,
+        psd: &Spectrum,
+        resolution_hz: f64,
+    ) -> Result<Self, SignalError> {
+        let f1 = lowest_peak_hz(psd, 1.0, (0.4 * fs_hz).min(100.0), 10.0, resolution_hz);
         let free_decay = match f1 {
             Some(f) => free_decay_damping(x, fs_hz, f, 0.1)?,
             None => None,
@@ -264,7 +276,8 @@ impl ChannelAnalysis {
             keep: cfg.max_ridges,
             tracks: OnceLock::new(),
         };
-        let fundamental = Fundamental::of(samples, fs_hz, &psd)?;
+        let resolution_hz = cfg.resolution_hz(fs_hz, samples.len());
+        let fundamental = Fundamental::of(samples, fs_hz, &psd, resolution_hz)?;
         Ok(Self {
             name: name.to_string(),
             fs_hz,

@@ -142,7 +142,8 @@ pub fn channel_features(
         cfg,
         None,
     )?;
-    let fundamental = Fundamental::of(x, fs_hz, &sp.psd).map_err(err)?;
+    let resolution_hz = analysis.resolution_hz(fs_hz, x.len());
+    let fundamental = Fundamental::of(x, fs_hz, &sp.psd, resolution_hz).map_err(err)?;
     Ok(row(
         record,
         channel,

@@ -69,9 +69,59 @@ fn temporary_for(path: &Path) -> Result<tempfile::NamedTempFile, IoError> {
     b.tempfile_in(&dir).map_err(|e| {
         IoError::new(
             path,
-            format!("cannot create a temporary in {}: {e}", dir.display()),
+            format!(
+                "cannot create a temporary in {}: {e}: give a path in a folder you can write",
+                dir.display()
+            ),
         )
     })
+}
+
+/// The file a path names, for comparing paths: absolute, through any symbolic links of the
+/// file or, for a file not yet there, of its folder.
+fn identity(path: &Path) -> PathBuf {
+    let abs = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+    if let Ok(c) = abs.canonicalize() {
+        return c;
+    }
+    match (abs.parent(), abs.file_name()) {
+        (Some(dir), Some(name)) => dir.canonicalize().map_or(abs.clone(), |d| d.join(name)),
+        _ => abs,
+    }
+}
+
+/// Checks a command's outputs before it does any work, so that a run that cannot write
+/// them all fails before it writes any: no output is the same file as another or as an
+/// input (an output would replace a record being read, or one output another), none is a
+/// folder, and each can be written (its folder is created, a temporary made there and
+/// removed). `outputs` are (the flag or key that names it, path); `inputs`, the files read.
+pub fn check_outputs(outputs: &[(&str, &Path)], inputs: &[&Path]) -> Result<(), IoError> {
+    let ids: Vec<PathBuf> = outputs.iter().map(|(_, p)| identity(p)).collect();
+    for (i, (flag, path)) in outputs.iter().enumerate() {
+        if let Some((other, _)) = outputs[..i].iter().zip(&ids).find(|(_, id)| **id == ids[i]) {
+            return Err(IoError::new(
+                path,
+                format!(
+                    "given as both {} and {flag}: give each output its own file",
+                    other.0
+                ),
+            ));
+        }
+        if inputs.iter().any(|input| identity(input) == ids[i]) {
+            return Err(IoError::new(
+                path,
+                format!("{flag} names a file that is read as input: give another output file"),
+            ));
+        }
+        if path.is_dir() {
+            return Err(IoError::new(
+                path,
+                format!("{flag} names a folder: give a file path"),
+            ));
+        }
+        drop(temporary_for(path)?);
+    }
+    Ok(())
 }
 
 /// Writes `path` through a temporary beside it: `fill` writes the content (buffered); the
@@ -188,6 +238,31 @@ mod tests {
         assert_eq!(mode(&atomic), mode(&plain));
         assert_eq!(mode(&dir.join("pending.bin")), mode(&plain));
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn outputs_are_checked_against_each_other_the_inputs_and_their_folders() {
+        let d = scratch("check");
+        std::fs::create_dir_all(&d).expect("dir");
+        let input = d.join("in.csv");
+        std::fs::write(&input, b"time_s\n").expect("input");
+        let (a, b) = (d.join("a.csv"), d.join("sub/b.png"));
+        check_outputs(&[("--out", &a), ("--figure", &b)], &[&input]).expect("distinct");
+        assert!(leftovers(&d).is_empty() && leftovers(&d.join("sub")).is_empty());
+        // The same file, spelt another way.
+        let again = d.join("sub/../a.csv");
+        let e = check_outputs(&[("--out", &a), ("--rrd", &again)], &[]).expect_err("twice");
+        assert!(e.reason.contains("both --out and --rrd"), "{e}");
+        let e = check_outputs(&[("--out", &input)], &[&input]).expect_err("input");
+        assert!(e.reason.contains("read as input"), "{e}");
+        let e = check_outputs(&[("--out", &d)], &[]).expect_err("folder");
+        assert!(e.reason.contains("folder"), "{e}");
+        #[cfg(target_os = "linux")]
+        {
+            let e = check_outputs(&[("--rrd", Path::new("/proc/x.rrd"))], &[]).expect_err("ro");
+            assert!(e.reason.contains("temporary"), "{e}");
+        }
+        let _ = std::fs::remove_dir_all(&d);
     }
 
     #[test]

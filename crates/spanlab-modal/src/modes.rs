@@ -471,6 +471,21 @@ pub fn identify_modes(
             nyquist_hz: nyquist,
         });
     }
+    if let Some(p) = o
+        .picks_hz
+        .iter()
+        .find(|p| !(p.is_finite() && **p >= band.0 && **p <= band.1))
+    {
+        return Err(ModalError::Option {
+            option: "--pick".into(),
+            value: p.to_string(),
+            fix: format!(
+                "pick frequencies inside the analysed band {:.2}–{:.2} Hz (--band; the Nyquist \
+                 frequency is {nyquist:.2} Hz)",
+                band.0, band.1
+            ),
+        });
+    }
     // Decimate so that the band's top keeps ≥ 4 samples per period (and ≥ 1.25 × the band
     // below the new Nyquist, the anti-alias filter's pass band being 0.8 of it).
     let q = ((fs_hz / (4.0 * band.1)).floor() as usize).max(1);

@@ -382,6 +382,20 @@ impl Scenario {
         for (i, q) in b.frequency_factors.iter().enumerate() {
             positive(&format!("beam.frequency_factors.{i}"), *q)?;
         }
+        // Each value may be finite and positive while their product overflows (a length of
+        // 1e-200 m) or underflows (a density of 1e-320).
+        for i in 1..=b.modes {
+            let f = b.mode_frequency_hz(i);
+            if !(f.is_finite() && f > 0.0) {
+                return Err(ModelError::field(
+                    "beam",
+                    format!("mode {i} at {f} Hz"),
+                    "its length_m, area_m2, density_kg_per_m3, youngs_modulus_pa and \
+                     second_moment_m4 give no finite, positive frequency: check their values \
+                     and units (m, m², kg/m³, Pa, m⁴)",
+                ));
+            }
+        }
         for i in 2..=b.modes {
             let (below, f) = (b.mode_frequency_hz(i - 1), b.mode_frequency_hz(i));
             if f <= below {

@@ -10,12 +10,17 @@ use crate::spectrum::Spectrum;
 
 /// The lowest peak of a spectrum (e.g. a Welch PSD) in [f_min, f_max] Hz whose prominence
 /// is at least `min_prominence_db` and whose level is within 40 dB of the band's strongest
-/// peak: a record's fundamental. None if the band holds no peak.
+/// peak: a record's fundamental. A peak within 4 `resolution_hz` (the window's 1/T, wider
+/// than the line spacing where the FFT is padded) of one 25 dB stronger is that peak's
+/// window leakage, not a mode (a Hann window's side lobes lie 2.5 and 3.5 resolutions out,
+/// at −31.5 and −41 dB: a pure or barely damped tone shows them, a damped mode's skirt
+/// hides them). None if the band holds no peak.
 pub fn lowest_peak_hz(
     psd: &Spectrum,
     f_min_hz: f64,
     f_max_hz: f64,
     min_prominence_db: f64,
+    resolution_hz: f64,
 ) -> Option<f64> {
     let peaks = find_peaks(
         &psd.freqs_hz,
@@ -28,9 +33,14 @@ pub fn lowest_peak_hz(
         },
     );
     let top = peaks.first()?.value;
+    let leakage = |f_hz: f64, value: f64| {
+        peaks.iter().any(|q| {
+            q.value > 10f64.powf(2.5) * value && (q.freq_hz - f_hz).abs() <= 4.0 * resolution_hz
+        })
+    };
     peaks
         .iter()
-        .filter(|p| p.value >= top * 1e-4)
+        .filter(|p| p.value >= top * 1e-4 && !leakage(p.freq_hz, p.value))
         .map(|p| p.freq_hz)
         .fold(None, |m: Option<f64>, f| Some(m.map_or(f, |g| g.min(f))))
 }

@@ -328,9 +328,37 @@ fn free_decay_gives_back_the_damping_of_a_decaying_mode() {
             },
         )
         .expect("psd");
-        let f0 = lowest_peak_hz(&psd, 1.0, 400.0, 10.0).expect("peak");
+        let f0 = lowest_peak_hz(&psd, 1.0, 400.0, 10.0, fs / nperseg as f64).expect("peak");
         assert!((f0 - f).abs() < 0.1, "fundamental {f0} vs {f}");
     }
+}
+
+#[test]
+fn a_pure_tones_fundamental_is_the_tone_not_its_windows_side_lobe() {
+    use spanlab_signal::lowest_peak_hz;
+    // 7 Hz for 12 s at 100 Hz; 4 s Hann segments (0.25 Hz) on a 2× padded FFT (0.125 Hz
+    // lines): the first side lobe, 2.5 resolutions below at −31.5 dB, is a peak 10 dB
+    // prominent and within 40 dB of the tone (before: the fundamental read 6.37 Hz).
+    let fs = 100.0;
+    let x: Vec<f64> = (0..1200)
+        .map(|k| (2.0 * PI * 7.0 * k as f64 / fs).sin())
+        .collect();
+    let nperseg = 400;
+    let psd = welch(
+        &x,
+        fs,
+        &WelchConfig {
+            nperseg,
+            nfft: Some(2 * nperseg),
+            ..WelchConfig::default()
+        },
+    )
+    .expect("psd");
+    let f0 = lowest_peak_hz(&psd, 1.0, 40.0, 10.0, fs / nperseg as f64).expect("peak");
+    assert!((f0 - 7.0).abs() < 0.01, "{f0}");
+    // Read on the lines alone (resolution 0: nothing is leakage) it is the side lobe.
+    let lobe = lowest_peak_hz(&psd, 1.0, 40.0, 10.0, 0.0).expect("peak");
+    assert!((lobe - 6.375).abs() < 0.05, "{lobe}");
 }
 
 #[test]

@@ -12,6 +12,12 @@ use crate::run::Run;
 /// Computes the spectra (PSD, spectrogram, ridges, fundamental) of every channel of `run`.
 pub fn analyse(cfg: &WorkspaceConfig, run: &mut Run) -> Result<()> {
     let fs = run.record.fs_hz;
+    // A dead channel (constant or all zero) has no spectrum to read: say so, as `modes` does,
+    // instead of finding a fundamental in rounding noise.
+    let names: Vec<String> = run.record.channels.iter().map(|c| c.name.clone()).collect();
+    let samples: Vec<&[f64]> = run.record.channels.iter().map(|c| &c.samples[..]).collect();
+    spanlab_modal::modes::check_channels(&names, &samples)
+        .map_err(|e| crate::error::invalid(format!("{}: {e}", run.record.source.display())))?;
     let an = run
         .record
         .channels

@@ -12,7 +12,7 @@ use crate::analysis::{analyse, identify};
 use crate::bail;
 use crate::config::WorkspaceConfig;
 use crate::error::{Context, Result};
-use crate::load::{LoadRequest, load_records};
+use crate::load::{LoadRequest, check_outputs, load_records};
 use crate::log::Log;
 use crate::recording::{RecordingRequest, check_streamed, finished_json, log_runs};
 use crate::run::{Run, RunIdentify};
@@ -142,8 +142,17 @@ pub fn analyze(cfg: &WorkspaceConfig, req: &AnalyzeRequest, log: Log) -> Result<
     } else {
         None
     };
+    let records = load_records(&req.load, log)?;
+    check_outputs(
+        &[
+            ("--out", req.features_out.as_deref()),
+            ("--rrd", req.recording.rrd.as_deref()),
+        ],
+        &req.load,
+        &records,
+    )?;
     let mut runs = Vec::new();
-    for rec in load_records(&req.load, log)? {
+    for rec in records {
         let title = rec.source.display().to_string();
         let mut run = measured_run(rec, title, ident, trace.clone());
         analyse(cfg, &mut run).with_context(|| format!("spectra of {}", run.title))?;

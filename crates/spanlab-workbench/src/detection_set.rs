@@ -354,6 +354,26 @@ impl FieldRanges {
                 return Err(format!("{k} = [{lo}, {hi}]: give 0 < low <= high"));
             }
         }
+        let [lo, hi] = self.crossing_tail_s;
+        if !(lo.is_finite() && hi.is_finite() && lo >= 0.0 && hi >= lo && hi <= 60.0) {
+            return Err(format!(
+                "crossing_tail_s = [{lo}, {hi}]: give 0 <= low <= high <= 60 s (0: no free \
+                 vibration after the crossing)"
+            ));
+        }
+        let [lo, hi] = self.snr_db;
+        if !(lo.is_finite() && hi.is_finite() && lo >= 0.0 && hi >= lo && hi <= 80.0) {
+            return Err(format!(
+                "snr_db = [{lo}, {hi}]: give 0 <= low <= high <= 80 dB, e.g. [20, 40]"
+            ));
+        }
+        if self.structural_damping[1] >= 0.2 {
+            return Err(format!(
+                "structural_damping = {:?}: give damping ratios (fractions, not percent) below \
+                 0.2, e.g. [0.002, 0.02]",
+                self.structural_damping
+            ));
+        }
         if self.f1_hz[1] > 15.0 || self.f1_hz[0] < 1.0 {
             return Err("f1_hz: keep within [1, 15] Hz (the records are sampled at 128 Hz)".into());
         }

@@ -1,7 +1,7 @@
 //! Reading the records a request names: files in any format the readers know, and data set
 //! manifests (which expand into their records, with labels and channel lists).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use spanlab_data::manifest::read_manifest;
 use spanlab_data::{ReadOptions, Record, TimeBase, read_record};
@@ -39,6 +39,28 @@ impl Default for LoadRequest {
             resample: false,
         }
     }
+}
+
+/// Checks a command's outputs (flag, path; None where not asked for) before it writes any
+/// ([`spanlab_io::check_outputs`]): none the same file as another, as a file `req` names or
+/// as a record read (a manifest's), each writable.
+pub fn check_outputs(
+    outputs: &[(&str, Option<&Path>)],
+    req: &LoadRequest,
+    records: &[Record],
+) -> Result<()> {
+    let outs: Vec<(&str, &Path)> = outputs
+        .iter()
+        .filter_map(|(flag, p)| p.map(|p| (*flag, p)))
+        .collect();
+    let inputs: Vec<&Path> = req
+        .files
+        .iter()
+        .map(PathBuf::as_path)
+        .chain(records.iter().map(|r| r.source.as_path()))
+        .collect();
+    spanlab_io::check_outputs(&outs, &inputs)?;
+    Ok(())
 }
 
 /// Reads every input (a manifest expands into its records), keeping the asked channels.

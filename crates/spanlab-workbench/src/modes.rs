@@ -17,7 +17,7 @@ pub use spanlab_modal::{Excitation, Method};
 use crate::bail;
 use crate::config::WorkspaceConfig;
 use crate::error::{Context, Result, invalid};
-use crate::load::{LoadRequest, load_records};
+use crate::load::{LoadRequest, check_outputs, load_records};
 use crate::log::Log;
 use crate::recording::{RecordingRequest, check_streamed, finished_json, record};
 
@@ -176,6 +176,14 @@ pub fn record_modes(
 pub fn modes(cfg: &WorkspaceConfig, req: &ModesRequest, log: Log) -> Result<ModesReport> {
     let options = req.overrides.options(cfg)?;
     let records = load_records(&req.load, log)?;
+    check_outputs(
+        &[
+            ("--out", req.figure.as_deref()),
+            ("--rrd", req.recording.rrd.as_deref()),
+        ],
+        &req.load,
+        &records,
+    )?;
     let mut out = Vec::new();
     for record in records {
         let t0 = std::time::Instant::now();

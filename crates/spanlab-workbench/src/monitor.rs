@@ -17,7 +17,7 @@ use crate::analysis::{analyse, identify};
 use crate::analyze::{measured_run, run_identify};
 use crate::config::WorkspaceConfig;
 use crate::error::{Context, Result, invalid};
-use crate::load::{LoadRequest, load_records};
+use crate::load::{LoadRequest, check_outputs, load_records};
 use crate::log::Log;
 
 /// What to monitor.
@@ -69,6 +69,14 @@ pub fn monitor(cfg: &WorkspaceConfig, req: &MonitorRequest, log: Log) -> Result<
     if records.is_empty() {
         return Err(invalid("monitor: no records: give files or a manifest"));
     }
+    check_outputs(
+        &[
+            ("--out", Some(req.out.as_path())),
+            ("--figure", req.figure.as_deref()),
+        ],
+        &req.load,
+        &records,
+    )?;
     let timed = records.iter().all(|r| r.labels.time_s.is_some());
     if timed {
         records.sort_by(|a, b| {
@@ -167,7 +175,9 @@ pub fn columns(rows: &[MonitorRow]) -> Vec<(String, TableColumn)> {
     cols
 }
 
-/// f_t (with f_s) and ξ_t (with Den Hartog's optimum for the estimated μ) over the records.
+/// The probability of a TMD, f_t (with f_s) and ξ_t (with Den Hartog's optimum for the
+/// estimated μ) over the records. Where no record has an estimate (no TMD found anywhere,
+/// a monitoring outcome like any other) the estimates' panels say so over an empty axis.
 fn figure(rows: &[MonitorRow], timed: bool) -> Figure {
     let x: Vec<f64> = rows.iter().map(|r| r.time).collect();
     let col = |k: usize, scale: f64| -> Vec<f64> {
@@ -188,11 +198,30 @@ fn figure(rows: &[MonitorRow], timed: bool) -> Figure {
     } else {
         "record (time order)"
     };
+    let estimated = rows.iter().any(|r| r.estimates[1].is_some());
+    let (none, empty_axis) = if estimated {
+        ("", None)
+    } else {
+        (" (no record has a TMD estimate)", Some((0.0, 1.0)))
+    };
     Figure {
         title: "TMD over time: frequency and damping, record by record".into(),
         panels: vec![
             Panel {
-                title: "TMD frequency f_t and the structure's f_s".into(),
+                title: "Probability that a TMD acts".into(),
+                x_label: x_label.into(),
+                y_label: "probability".into(),
+                series: vec![Line::new(
+                    "probability",
+                    x.clone(),
+                    rows.iter().map(|r| r.probability).collect(),
+                )],
+                y_range: Some((0.0, 1.05)),
+                ..Panel::default()
+            },
+            Panel {
+                title: format!("TMD frequency f_t and the structure's f_s{none}"),
+                y_range: empty_axis,
                 x_label: x_label.into(),
                 y_label: "frequency [Hz]".into(),
                 series: vec![
@@ -202,7 +231,8 @@ fn figure(rows: &[MonitorRow], timed: bool) -> Figure {
                 ..Panel::default()
             },
             Panel {
-                title: "TMD damping ξ_t and Den Hartog's optimum".into(),
+                title: format!("TMD damping ξ_t and Den Hartog's optimum{none}"),
+                y_range: empty_axis,
                 x_label: x_label.into(),
                 y_label: "damping ratio [%]".into(),
                 series: vec![
@@ -213,6 +243,6 @@ fn figure(rows: &[MonitorRow], timed: bool) -> Figure {
             },
         ],
         columns: 1,
-        size_px: (1000, 800),
+        size_px: (1000, 1100),
     }
 }

@@ -392,20 +392,89 @@ pub struct SweepReport {
     pub recorded: Option<spanlab_rerun::Finished>,
 }
 
-/// Reads a sweep specification.
+/// Reads a sweep specification and checks it ([`SweepConfig::check`]).
 pub fn read_spec(path: &Path) -> Result<SweepConfig> {
-    crate::config::read_toml(path, "sweep spec", "")
+    let sc: SweepConfig = crate::config::read_toml(path, "sweep spec", "")?;
+    sc.check()
+        .map_err(|m| invalid(format!("{}: {m}", path.display())))?;
+    Ok(sc)
+}
+
+impl SweepConfig {
+    /// Checks the lab draws' ranges, the share of TMDs, the grid and the number of cases;
+    /// the message names the key and the fix. (A `[field]` table is checked by
+    /// [`FieldRanges::check`].)
+    pub fn check(&self) -> std::result::Result<(), String> {
+        if self.grid.is_none() && self.n == 0 {
+            return Err("n = 0: give at least 1 case".into());
+        }
+        if !(0.0..=1.0).contains(&self.tmd_fraction) {
+            return Err(format!(
+                "tmd_fraction = {}: must lie in [0, 1]",
+                self.tmd_fraction
+            ));
+        }
+        // (key, range, the least value allowed, whether it may be that value)
+        for (k, (lo, hi), least, inclusive) in [
+            ("mass_kg", self.mass_kg, 0.0, true),
+            ("speed_m_per_s", self.speed_m_per_s, 0.0, false),
+            ("tmd_mass_scale", self.tmd_mass_scale, 0.0, false),
+            ("tmd_frequency_scale", self.tmd_frequency_scale, 0.0, false),
+            ("tmd_damping_ratio", self.tmd_damping_ratio, 0.0, true),
+            ("roughness_rms_m", self.roughness_rms_m, 0.0, true),
+        ] {
+            let above = if inclusive { lo >= least } else { lo > least };
+            if !(lo.is_finite() && hi.is_finite() && above && hi >= lo) {
+                let op = if inclusive { "<=" } else { "<" };
+                return Err(format!(
+                    "{k} = [{lo}, {hi}]: give {least} {op} low <= high (a range, low first)"
+                ));
+            }
+        }
+        if self.tmd_damping_ratio.1 >= 1.0 {
+            return Err(format!(
+                "tmd_damping_ratio = {:?}: give damping ratios below 1 (fractions, not percent)",
+                self.tmd_damping_ratio
+            ));
+        }
+        if let Some(g) = &self.grid {
+            if g.mass_kg.is_empty() || g.speed_m_per_s.is_empty() || g.tmd_present.is_empty() {
+                return Err(
+                    "[grid]: give at least one value in each of mass_kg, speed_m_per_s and \
+                     tmd_present"
+                        .into(),
+                );
+            }
+            if let Some(m) = g.mass_kg.iter().find(|m| !(m.is_finite() && **m >= 0.0)) {
+                return Err(format!("[grid] mass_kg: {m} is not a mass >= 0 kg"));
+            }
+            if let Some(v) = g
+                .speed_m_per_s
+                .iter()
+                .find(|v| !(v.is_finite() && **v > 0.0))
+            {
+                return Err(format!("[grid] speed_m_per_s: {v} is not a speed > 0 m/s"));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Runs a sweep: draws, simulates and featurises this shard's cases, writes
 /// `out/features/shard=I/part-0.parquet` (and the records with `records`), and records its
 /// summary when asked.
 pub fn sweep(cfg: &WorkspaceConfig, req: &SweepRequest, log: Log) -> Result<SweepReport> {
+    if let Some(rrd) = &req.recording.rrd {
+        spanlab_io::check_outputs(&[("--rrd", rrd)], &[])?;
+    }
     let mut sc = match &req.spec {
         Some(p) => read_spec(p)?,
         None => SweepConfig::default(),
     };
     if let Some(n) = req.n {
+        if n == 0 {
+            bail!("--n 0: give at least 1 case");
+        }
         sc.n = n;
     }
     if let Some(s) = req.seed {

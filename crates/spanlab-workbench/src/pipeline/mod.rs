@@ -211,6 +211,17 @@ impl State<'_> {
             }
             Stage::Modes(st) => self.modes_stage(st)?,
             Stage::Features(st) => {
+                // A blind run's f0 is the record's own, found by identifying it (as
+                // `spanlab features` does): a load stage without `f0_hz` needs no identify
+                // stage before its features.
+                for r in select_mut(&mut self.runs, &st.runs) {
+                    if r.identify.f0_from_record && r.identification.is_none() {
+                        if r.analysis.is_none() {
+                            analyse(cfg, r)?;
+                        }
+                        identify(cfg, r, false)?;
+                    }
+                }
                 let rows = crate::features::rows(cfg, &select(&self.runs, &st.runs), None)?;
                 crate::features::write(&rows, &self.out.join(&st.file))?;
                 self.outputs.add("features", &st.file);
