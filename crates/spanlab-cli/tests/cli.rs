@@ -686,6 +686,20 @@ fn specs_manifests_and_records_with_impossible_values_name_the_file_and_the_fiel
         .collect();
     let dead = put("dead.csv", &format!("time_s,acc_L1_m_per_s2\n{zeros}"));
     fails_naming(&["analyze", &dead], &["dead.csv", "L1", "constant"]);
+    // A report of the paper's claims without the runs that play them fails on reading the
+    // pipeline, before a stage writes.
+    let pipeline = put(
+        "roles.toml",
+        "name = \"p\"\ndescription = \"x\"\n\n[[stage]]\nkind = \"simulate\"\nid = \"a\"\n\n\
+         [[stage]]\nkind = \"features\"\nfile = \"features.csv\"\n\n[[stage]]\nkind = \"report\"\n\
+         file = \"summary.json\"\nclaims = \"paper\"\n",
+    );
+    let pout = scratch("roles-out");
+    fails_naming(
+        &["run", &pipeline, "--out", pout.to_str().expect("utf8")],
+        &["roles.toml", "roles.bare"],
+    );
+    assert!(!pout.join("features.csv").exists());
     // A gap is not resampled.
     let gap: String = (0..600)
         .map(|k| format!("{},{}\n", k as f64 / 100.0, (k % 7) as f64))

@@ -514,9 +514,21 @@ pub fn load(config: Option<&Path>, sets: &[String]) -> Result<(WorkspaceConfig, 
     for s in sets {
         apply_set(&mut value, s).with_context(|| format!("in --set {s}"))?;
     }
-    let cfg = from_value(value).map_err(|e| invalid(format!("{source}: {e}")))?;
+    // A value given with --set is the user's, not the file's: say where it came from.
+    let origin = if sets.is_empty() {
+        source.to_string()
+    } else {
+        format!(
+            "{source} with {}",
+            sets.iter()
+                .map(|s| format!("--set {s}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        )
+    };
+    let cfg = from_value(value).map_err(|e| invalid(format!("{origin}: {e}")))?;
     cfg.validate()
-        .map_err(|e| invalid(format!("{source}: {e}")))?;
+        .map_err(|e| invalid(format!("{origin}: {e}")))?;
     Ok((cfg, source))
 }
 
@@ -531,6 +543,16 @@ fn strict<T: serde::de::DeserializeOwned>(value: toml::Value) -> std::result::Re
              number in that unit)"
         } else {
             ""
+        };
+        // The scenario's sections are flattened into the workbench's: serde names only
+        // theirs when a top-level key is unknown.
+        let hint = if msg.starts_with("unknown field") && !path.contains('.') {
+            format!(
+                "{hint}, or one of the workbench's: `{}`",
+                SECTIONS.join("`, `")
+            )
+        } else {
+            hint.to_string()
         };
         if path == "." || path.is_empty() {
             format!("{msg}{hint}")

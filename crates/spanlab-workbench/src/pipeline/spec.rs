@@ -383,6 +383,21 @@ pub fn read(path: &Path) -> Result<Pipeline> {
                 );
             }
         }
+        // The paper's claims are measured on three runs: named before any stage writes.
+        if let Stage::Report(r) = s
+            && matches!(r.claims, Claims::Paper)
+            && let Some(key) = ["bare", "as_built", "den_hartog"]
+                .into_iter()
+                .find(|k| !r.roles.contains_key(*k))
+        {
+            bail!(
+                "{}: stage {} (report, claims = \"paper\") has no roles.{key}: name the runs \
+                 that play bare, as_built and den_hartog, e.g. roles = {{ bare = \"bare\", \
+                 as_built = \"as-built\", den_hartog = \"den-hartog\" }}",
+                path.display(),
+                i + 1
+            );
+        }
         let id = match s {
             Stage::Simulate(s) => Some(&s.id),
             Stage::Load(s) => Some(&s.id),
