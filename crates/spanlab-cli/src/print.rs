@@ -300,6 +300,16 @@ pub fn detection_set(
         spec.check_prior()
             .map_err(|m| spanlab_workbench::error::invalid(format!("--prior-error: {m}")))?;
     }
+    // The outputs checked before minutes of work: the report not the spec, nor a folder.
+    if let Some(out) = &a.out {
+        spanlab_io::check_outputs(&[("--out", out)], &[&a.spec])?;
+    }
+    if let Some(dir) = a.write_records.as_ref().filter(|d| d.is_file()) {
+        return Err(spanlab_workbench::error::invalid(format!(
+            "--write-records {}: names a file: give a folder for the records",
+            dir.display()
+        )));
+    }
     let n = a.records.unwrap_or(spec.records);
     if n == 0 {
         return Err(spanlab_workbench::error::invalid(match a.records {
@@ -438,6 +448,15 @@ pub fn features(cfg: &WorkspaceConfig, a: &FeaturesArgs, as_json: bool, log: Log
         &[],
     )?;
     let runs = feature_runs(cfg, &load, ident, a.record_out.is_some(), log)?;
+    // Again with the records a manifest listed, now that they are known.
+    let sources: Vec<&std::path::Path> = runs.iter().map(|r| r.record.source.as_path()).collect();
+    spanlab_io::check_outputs(
+        &[("--out", a.out.as_path())]
+            .into_iter()
+            .chain(a.record_out.as_deref().map(|p| ("--record-out", p)))
+            .collect::<Vec<_>>(),
+        &sources,
+    )?;
     let refs: Vec<_> = runs.iter().collect();
     let rows = spanlab_workbench::features::rows(cfg, &refs, a.window_s)?;
     spanlab_workbench::features::write(&rows, &a.out)?;

@@ -587,6 +587,34 @@ fn outputs_that_clash_or_cannot_be_written_fail_before_any_is_written() {
         assert!(!scratch("clash-sweep").exists());
     }
     assert!(!scratch("clash-x.csv").exists() && !scratch("clash-d.png").exists());
+    // A record a manifest lists; the detection set's spec; a file where a folder goes.
+    let manifest = scratch("clash.toml");
+    std::fs::write(
+        &manifest,
+        "name = \"m\"\n[[records]]\nfile = \"clash-rec.csv\"\n",
+    )
+    .expect("manifest");
+    fails_naming(
+        &["features", manifest.to_str().expect("utf8"), "--out", recs],
+        &["read as input"],
+    );
+    assert_eq!(
+        std::fs::read(&rec).expect("record"),
+        before,
+        "the input was replaced"
+    );
+    let spec = scratch("clash-spec.toml");
+    std::fs::copy(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../datasets/tmd-detection.toml"),
+        &spec,
+    )
+    .expect("spec");
+    let specs = spec.to_str().expect("utf8");
+    fails_naming(
+        &["detection-set", specs, "--records", "1", "--out", specs],
+        &["read as input"],
+    );
+    fails_naming(&["sweep", "--out", recs, "--n", "1"], &["names a file"]);
 }
 
 #[test]
@@ -596,6 +624,11 @@ fn specs_manifests_and_records_with_impossible_values_name_the_file_and_the_fiel
         std::fs::write(&p, body).expect("write");
         p.to_str().expect("utf8").to_string()
     };
+    // An unknown section names the workbench's sections as well as the scenario's.
+    fails_naming(
+        &["eigen", "--set", "sensr.seed=1"],
+        &["--set sensr.seed=1", "`sensr`", "`sensor`", "`beam`"],
+    );
     // Values each finite whose product is not (before: a panic, status 101).
     fails_naming(
         &["eigen", "--set", "beam.length_m=1e-200"],

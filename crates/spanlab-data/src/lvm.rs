@@ -78,7 +78,8 @@ pub(crate) fn parse_lvm(path: &Path, text: &str, opts: &ReadOptions) -> Result<R
                     Some("Y_Unit_Label"),
                     format!(
                         "the channels are in different units ({}): spanlab reads one unit per \
-                         file; re-export them all in g or all in m/s2",
+                         LVM file, for every channel (--channel does not change that); \
+                         re-export them all in g or all in m/s2",
                         labels.join(", ")
                     ),
                 ));

@@ -150,9 +150,10 @@ pub(crate) fn time_base(
             worst = (dev, k);
         }
     }
-    // A gap (a step over 5 times the median: 4 samples or more missing in a row) is not
+    // A gap (a step over 5 times the median: more than 4 samples missing in a row) is not
     // jitter: resampling would invent the samples in it, and the mean step it distorts
-    // would alias the record. (A wireless sensor's dropped sample or three are resampled.)
+    // would alias the record. (A wireless sensor's dropped sample or four are resampled; a
+    // lost packet longer than that is refused, --resample or not: split the record.)
     let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
     steps.sort_by(f64::total_cmp);
     let median = steps[steps.len() / 2];

@@ -96,6 +96,16 @@ fn identity(path: &Path) -> PathBuf {
 /// folder, and each can be written (its folder is created, a temporary made there and
 /// removed). `outputs` are (the flag or key that names it, path); `inputs`, the files read.
 pub fn check_outputs(outputs: &[(&str, &Path)], inputs: &[&Path]) -> Result<(), IoError> {
+    for (flag, path) in outputs {
+        if path.is_dir() {
+            return Err(IoError::new(
+                path,
+                format!("{flag} names a folder: give a file path"),
+            ));
+        }
+        drop(temporary_for(path)?);
+    }
+    // With every folder there, `..` and linked folders resolve.
     let ids: Vec<PathBuf> = outputs.iter().map(|(_, p)| identity(p)).collect();
     for (i, (flag, path)) in outputs.iter().enumerate() {
         if let Some((other, _)) = outputs[..i].iter().zip(&ids).find(|(_, id)| **id == ids[i]) {
@@ -113,13 +123,6 @@ pub fn check_outputs(outputs: &[(&str, &Path)], inputs: &[&Path]) -> Result<(), 
                 format!("{flag} names a file that is read as input: give another output file"),
             ));
         }
-        if path.is_dir() {
-            return Err(IoError::new(
-                path,
-                format!("{flag} names a folder: give a file path"),
-            ));
-        }
-        drop(temporary_for(path)?);
     }
     Ok(())
 }
@@ -247,6 +250,10 @@ mod tests {
         let input = d.join("in.csv");
         std::fs::write(&input, b"time_s\n").expect("input");
         let (a, b) = (d.join("a.csv"), d.join("sub/b.png"));
+        // The same file, spelt through a folder not made yet.
+        let again = d.join("new/../a.csv");
+        let e = check_outputs(&[("--out", &a), ("--rrd", &again)], &[]).expect_err("twice");
+        assert!(e.reason.contains("both --out and --rrd"), "{e}");
         check_outputs(&[("--out", &a), ("--figure", &b)], &[&input]).expect("distinct");
         assert!(leftovers(&d).is_empty() && leftovers(&d.join("sub")).is_empty());
         // The same file, spelt another way.

@@ -477,11 +477,11 @@ pub fn identify_modes(
         .find(|p| !(p.is_finite() && **p >= band.0 && **p <= band.1))
     {
         return Err(ModalError::Option {
-            option: "--pick".into(),
+            option: "--pick (picks_hz)".into(),
             value: p.to_string(),
             fix: format!(
-                "pick frequencies inside the analysed band {:.2}–{:.2} Hz (--band; the Nyquist \
-                 frequency is {nyquist:.2} Hz)",
+                "pick frequencies inside the analysed band {:.2}–{:.2} Hz (--band, band_hz; \
+                 the Nyquist frequency is {nyquist:.2} Hz)",
                 band.0, band.1
             ),
         });

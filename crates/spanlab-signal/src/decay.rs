@@ -10,11 +10,11 @@ use crate::spectrum::Spectrum;
 
 /// The lowest peak of a spectrum (e.g. a Welch PSD) in [f_min, f_max] Hz whose prominence
 /// is at least `min_prominence_db` and whose level is within 40 dB of the band's strongest
-/// peak: a record's fundamental. A peak within 4 `resolution_hz` (the window's 1/T, wider
-/// than the line spacing where the FFT is padded) of one 25 dB stronger is that peak's
-/// window leakage, not a mode (a Hann window's side lobes lie 2.5 and 3.5 resolutions out,
-/// at −31.5 and −41 dB: a pure or barely damped tone shows them, a damped mode's skirt
-/// hides them). None if the band holds no peak.
+/// peak: a record's fundamental. A peak where a stronger one's Hann side lobes fall (2 to
+/// 4.5 `resolution_hz` away, the window's 1/T, wider than the line spacing where the FFT is
+/// padded; 25 to 48 dB below it: the lobes lie 2.5 and 3.5 resolutions out at −31.5 and
+/// −41 dB) is that peak's window leakage, not a mode: a pure or barely damped tone shows
+/// them, a damped mode's skirt hides them. None if the band holds no peak.
 pub fn lowest_peak_hz(
     psd: &Spectrum,
     f_min_hz: f64,
@@ -35,7 +35,9 @@ pub fn lowest_peak_hz(
     let top = peaks.first()?.value;
     let leakage = |f_hz: f64, value: f64| {
         peaks.iter().any(|q| {
-            q.value > 10f64.powf(2.5) * value && (q.freq_hz - f_hz).abs() <= 4.0 * resolution_hz
+            let below_db = 10.0 * (q.value / value).log10();
+            let away = (q.freq_hz - f_hz).abs() / resolution_hz;
+            (25.0..=48.0).contains(&below_db) && (2.0..=4.5).contains(&away)
         })
     };
     peaks

@@ -362,9 +362,9 @@ impl FieldRanges {
             ));
         }
         let [lo, hi] = self.snr_db;
-        if !(lo.is_finite() && hi.is_finite() && lo >= 0.0 && hi >= lo && hi <= 80.0) {
+        if !(lo.is_finite() && hi.is_finite() && lo >= -20.0 && hi >= lo && hi <= 80.0) {
             return Err(format!(
-                "snr_db = [{lo}, {hi}]: give 0 <= low <= high <= 80 dB, e.g. [20, 40]"
+                "snr_db = [{lo}, {hi}]: give -20 <= low <= high <= 80 dB, e.g. [20, 40]"
             ));
         }
         if self.structural_damping[1] >= 0.2 {

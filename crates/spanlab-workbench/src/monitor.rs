@@ -198,12 +198,21 @@ fn figure(rows: &[MonitorRow], timed: bool) -> Figure {
     } else {
         "record (time order)"
     };
-    let estimated = rows.iter().any(|r| r.estimates[1].is_some());
-    let (none, empty_axis) = if estimated {
-        ("", None)
-    } else {
-        (" (no record has a TMD estimate)", Some((0.0, 1.0)))
+    // A panel with nothing to draw says so over an empty axis.
+    let empty = |ks: &[usize]| {
+        let drawn = |r: &MonitorRow| {
+            ks.iter()
+                .any(|&k| r.estimates[k].is_some_and(|e| e.value.is_finite()))
+        };
+        if rows.iter().any(drawn) {
+            ("", None)
+        } else {
+            (" (no record has a TMD estimate)", Some((0.0, 1.0)))
+        }
     };
+    // f_t and f_s; ξ_t and the optimum from μ.
+    let (none_f, empty_f) = empty(&[0, 1]);
+    let (none_xi, empty_xi) = empty(&[2, 3]);
     Figure {
         title: "TMD over time: frequency and damping, record by record".into(),
         panels: vec![
@@ -220,8 +229,8 @@ fn figure(rows: &[MonitorRow], timed: bool) -> Figure {
                 ..Panel::default()
             },
             Panel {
-                title: format!("TMD frequency f_t and the structure's f_s{none}"),
-                y_range: empty_axis,
+                title: format!("TMD frequency f_t and the structure's f_s{none_f}"),
+                y_range: empty_f,
                 x_label: x_label.into(),
                 y_label: "frequency [Hz]".into(),
                 series: vec![
@@ -231,8 +240,8 @@ fn figure(rows: &[MonitorRow], timed: bool) -> Figure {
                 ..Panel::default()
             },
             Panel {
-                title: format!("TMD damping ξ_t and Den Hartog's optimum{none}"),
-                y_range: empty_axis,
+                title: format!("TMD damping ξ_t and Den Hartog's optimum{none_xi}"),
+                y_range: empty_xi,
                 x_label: x_label.into(),
                 y_label: "damping ratio [%]".into(),
                 series: vec![

@@ -464,6 +464,12 @@ impl SweepConfig {
 /// `out/features/shard=I/part-0.parquet` (and the records with `records`), and records its
 /// summary when asked.
 pub fn sweep(cfg: &WorkspaceConfig, req: &SweepRequest, log: Log) -> Result<SweepReport> {
+    if req.out.is_file() {
+        bail!(
+            "--out {}: names a file: give a folder for the sweep's tables",
+            req.out.display()
+        );
+    }
     if let Some(rrd) = &req.recording.rrd {
         spanlab_io::check_outputs(&[("--rrd", rrd)], &[])?;
     }
