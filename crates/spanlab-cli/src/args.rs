@@ -126,7 +126,7 @@ pub struct MonitorArgs {
     /// The table: FILE.parquet or FILE.csv.
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
-    /// The figure of f_t and ξ_t over time (PNG or SVG).
+    /// The figure of f_t and ξ_t over time (PNG).
     #[arg(long, value_name = "FILE.png")]
     pub figure: Option<PathBuf>,
 }

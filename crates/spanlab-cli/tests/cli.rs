@@ -733,6 +733,21 @@ fn specs_manifests_and_records_with_impossible_values_name_the_file_and_the_fiel
         &["roles.toml", "roles.bare"],
     );
     assert!(!pout.join("features.csv").exists());
+    // A figure is PNG: another name is refused, as is a time range given backwards.
+    fails_naming(
+        &["modes", &rec, "--out", &put("d.jpg", "")],
+        &["d.jpg", "give a .png path"],
+    );
+    let pipeline = put(
+        "figs.toml",
+        "name = \"p\"\ndescription = \"x\"\n\n[[stage]]\nkind = \"simulate\"\nid = \"a\"\n\n\
+         [[stage]]\nkind = \"figures\"\n[[stage.figure]]\nkind = \"psd\"\nfile = \"f.png\"\n\
+         title = \"t\"\nt_range_s = [10.0, 2.0]\npanels = [{ title = \"p\", runs = [\"a\"] }]\n",
+    );
+    fails_naming(
+        &["run", &pipeline, "--out", pout.to_str().expect("utf8")],
+        &["figs.toml", "t_range_s", "start first"],
+    );
     // A gap is not resampled.
     let gap: String = (0..600)
         .map(|k| format!("{},{}\n", k as f64 / 100.0, (k % 7) as f64))

@@ -16,6 +16,7 @@ mod style;
 
 pub use heat::{HeatPanel, draw_heatmaps};
 pub use lines::{Figure, Panel, Series, draw_lines};
+pub use output::check_figure_path;
 pub use stabilisation::{PoleMark, StabilisationDiagram, draw_stabilisation};
 pub use style::{COLORS, Rgb};
 

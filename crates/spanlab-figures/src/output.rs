@@ -7,12 +7,30 @@ use plotters::prelude::{BitMapBackend, DrawingArea, IntoDrawingArea, WHITE};
 
 use crate::FigureError;
 
+/// Checks that `path` names a PNG file (`.png`, any case): the figures are PNG only, and a
+/// `.jpg` or `.svg` name would hold a PNG under a name that says otherwise.
+pub fn check_figure_path(path: &Path) -> Result<(), FigureError> {
+    let png = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    if png {
+        Ok(())
+    } else {
+        Err(FigureError::File {
+            path: path.to_path_buf(),
+            reason: "figures are written as PNG: give a .png path".into(),
+        })
+    }
+}
+
 /// Renders `draw` on a white `w`×`h` canvas and writes it to `path` (PNG) atomically.
 pub(crate) fn render(
     path: &Path,
     (w, h): (u32, u32),
     draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<(), FigureError>,
 ) -> Result<(), FigureError> {
+    check_figure_path(path)?;
     crate::style::ensure_fonts();
     let mut buf = vec![255u8; (w * h * 3) as usize];
     {

@@ -184,6 +184,9 @@ pub fn modes(cfg: &WorkspaceConfig, req: &ModesRequest, log: Log) -> Result<Mode
         &req.load,
         &records,
     )?;
+    if let Some(f) = &req.figure {
+        spanlab_figures::check_figure_path(f)?;
+    }
     let mut out = Vec::new();
     for record in records {
         let t0 = std::time::Instant::now();

@@ -29,7 +29,7 @@ pub struct MonitorRequest {
     pub f0_hz: Option<f64>,
     /// The table (`.parquet` or `.csv`).
     pub out: PathBuf,
-    /// The figure (PNG or SVG).
+    /// The figure (PNG).
     pub figure: Option<PathBuf>,
 }
 
@@ -77,6 +77,9 @@ pub fn monitor(cfg: &WorkspaceConfig, req: &MonitorRequest, log: Log) -> Result<
         &req.load,
         &records,
     )?;
+    if let Some(f) = &req.figure {
+        spanlab_figures::check_figure_path(f)?;
+    }
     let timed = records.iter().all(|r| r.labels.time_s.is_some());
     if timed {
         records.sort_by(|a, b| {

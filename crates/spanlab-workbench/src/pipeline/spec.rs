@@ -383,6 +383,36 @@ pub fn read(path: &Path) -> Result<Pipeline> {
                 );
             }
         }
+        // A figure's file, frequency and time range, checked before any stage writes.
+        if let Stage::Figures(x) = s {
+            for f in &x.figures {
+                let at = |what: String| {
+                    crate::error::invalid(format!(
+                        "{}: stage {} (figures), figure `{}`: {what}",
+                        path.display(),
+                        i + 1,
+                        f.title
+                    ))
+                };
+                if spanlab_figures::check_figure_path(&f.file).is_err() {
+                    return Err(at(format!(
+                        "file = {:?}: figures are written as PNG: give a .png name",
+                        f.file
+                    )));
+                }
+                if let Some(v) = f.f_max_hz.filter(|v| !(v.is_finite() && *v > 0.0)) {
+                    return Err(at(format!("f_max_hz = {v}: give a frequency > 0 Hz")));
+                }
+                if let Some([a, b]) = f
+                    .t_range_s
+                    .filter(|[a, b]| !(a.is_finite() && b.is_finite() && b > a))
+                {
+                    return Err(at(format!(
+                        "t_range_s = [{a}, {b}]: give [start, end] in s, start first"
+                    )));
+                }
+            }
+        }
         // The paper's claims are measured on three runs: named before any stage writes.
         if let Stage::Report(r) = s
             && matches!(r.claims, Claims::Paper)
