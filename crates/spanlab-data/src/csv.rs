@@ -16,6 +16,15 @@ pub fn read_csv(path: &Path, opts: &ReadOptions) -> Result<Record, DataError> {
     parse_csv(path, &text, opts)
 }
 
+/// A field without its surrounding blanks and double quotes (`"0.5"`, as spreadsheets
+/// quote every field). A quoted comma is not read: it splits the field.
+fn unquote(field: &str) -> &str {
+    let t = field.trim();
+    t.strip_prefix('"')
+        .and_then(|u| u.strip_suffix('"'))
+        .map_or(t, str::trim)
+}
+
 pub(crate) fn parse_csv(path: &Path, text: &str, opts: &ReadOptions) -> Result<Record, DataError> {
     // A UTF-8 byte-order mark (spreadsheets' "CSV UTF-8") is not part of the first name.
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
@@ -42,7 +51,7 @@ pub(crate) fn parse_csv(path: &Path, text: &str, opts: &ReadOptions) -> Result<R
         }
         (None, false) => {
             let (_, header) = lines.next().unwrap_or((0, ""));
-            header.split(',').map(|c| c.trim().to_string()).collect()
+            header.split(',').map(|c| unquote(c).to_string()).collect()
         }
         (None, true) => {
             return Err(DataError::at(
@@ -91,7 +100,7 @@ pub(crate) fn parse_csv(path: &Path, text: &str, opts: &ReadOptions) -> Result<R
             ));
         }
         for (j, f) in fields.iter().enumerate() {
-            let v: f64 = f.trim().parse().map_err(|_| {
+            let v: f64 = unquote(f).parse().map_err(|_| {
                 DataError::at(
                     path,
                     Some(lineno),

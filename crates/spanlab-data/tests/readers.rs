@@ -194,6 +194,17 @@ fn a_spreadsheets_byte_order_mark_is_not_part_of_the_first_name() {
     assert_eq!(r.channels.len(), 1);
     assert_eq!(r.channels[0].name, "L1");
     assert!((r.fs_hz - 100.0).abs() < 1e-9);
+    // Spreadsheets also quote every field.
+    let quoted: String = (0..300)
+        .map(|k| format!("\"{}\",\"{}\"\n", k as f64 / 100.0, (k % 5) as f64))
+        .collect();
+    let p = write(
+        "quoted.csv",
+        format!("\"time_s\",\"acc_L1_m_per_s2\"\n{quoted}").as_bytes(),
+    );
+    let q = read_record(&p, &ReadOptions::default()).expect("quoted read");
+    assert_eq!(q.channels[0].name, "L1");
+    assert_eq!(q.channels[0].samples, r.channels[0].samples);
 }
 
 /// Random bytes and mutated valid files (truncated, wrong separators, huge numbers, duplicate
