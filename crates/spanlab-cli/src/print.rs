@@ -301,9 +301,7 @@ pub fn detection_set(
             .map_err(|m| spanlab_workbench::error::invalid(format!("--prior-error: {m}")))?;
     }
     // The outputs checked before minutes of work: the report not the spec, nor a folder.
-    if let Some(out) = &a.out {
-        spanlab_io::check_outputs(&[("--out", out)], &[&a.spec])?;
-    }
+    spanlab_io::check_outputs(&[("--out", a.out.as_deref())], &[&a.spec])?;
     if let Some(dir) = a.write_records.as_ref().filter(|d| d.is_file()) {
         return Err(spanlab_workbench::error::invalid(format!(
             "--write-records {}: names a file: give a folder for the records",
@@ -439,24 +437,14 @@ pub fn features(cfg: &WorkspaceConfig, a: &FeaturesArgs, as_json: bool, log: Log
     use spanlab_workbench::analyze::{feature_runs, run_identify};
     let ident = run_identify(cfg, a.input.f0_hz, a.input.f0_tolerance, a.input.tail_s)?;
     let load = a.input.read.load_request();
-    spanlab_workbench::load::check_outputs(
-        &[
-            ("--out", Some(a.out.as_path())),
-            ("--record-out", a.record_out.as_deref()),
-        ],
-        &load,
-        &[],
-    )?;
+    let outputs = [
+        ("--out", Some(a.out.as_path())),
+        ("--record-out", a.record_out.as_deref()),
+    ];
+    spanlab_workbench::load::check_outputs(&outputs, &load, [])?;
     let runs = feature_runs(cfg, &load, ident, a.record_out.is_some(), log)?;
     // Again with the records a manifest listed, now that they are known.
-    let sources: Vec<&std::path::Path> = runs.iter().map(|r| r.record.source.as_path()).collect();
-    spanlab_io::check_outputs(
-        &[("--out", a.out.as_path())]
-            .into_iter()
-            .chain(a.record_out.as_deref().map(|p| ("--record-out", p)))
-            .collect::<Vec<_>>(),
-        &sources,
-    )?;
+    spanlab_workbench::load::check_outputs(&outputs, &load, runs.iter().map(|r| &r.record))?;
     let refs: Vec<_> = runs.iter().collect();
     let rows = spanlab_workbench::features::rows(cfg, &refs, a.window_s)?;
     spanlab_workbench::features::write(&rows, &a.out)?;

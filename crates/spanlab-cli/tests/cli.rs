@@ -12,14 +12,19 @@ fn spanlab(args: &[&str]) -> Output {
         .expect("run spanlab")
 }
 
-fn json(args: &[&str]) -> serde_json::Value {
+/// Runs `args`, which must succeed (the message on stderr otherwise).
+fn succeeds(args: &[&str]) -> Output {
     let out = spanlab(args);
     assert!(
         out.status.success(),
-        "{}",
+        "{args:?}: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-    serde_json::from_slice(&out.stdout).expect("JSON on stdout")
+    out
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    serde_json::from_slice(&succeeds(args).stdout).expect("JSON on stdout")
 }
 
 /// Runs `args`, which must fail with status 1 and a message on stderr holding each of
@@ -537,8 +542,7 @@ fn dataset_features_and_sweep_commands_write_their_tables() {
 #[test]
 fn outputs_that_clash_or_cannot_be_written_fail_before_any_is_written() {
     let rec = scratch("clash-rec.csv");
-    let r = spanlab(&["simulate", "--out", rec.to_str().expect("utf8")]);
-    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    succeeds(&["simulate", "--out", rec.to_str().expect("utf8")]);
     let before = std::fs::read(&rec).expect("record");
     let p = |name: &str| scratch(name).to_str().expect("utf8").to_string();
     let (recs, x, d) = (
@@ -764,18 +768,17 @@ fn specs_manifests_and_records_with_impossible_values_name_the_file_and_the_fiel
 fn monitoring_records_without_a_tmd_still_draws_its_figure() {
     // No record with a TMD estimate is a monitoring outcome, not an error.
     let a = scratch("quiet-a.csv");
-    let r = spanlab(&[
+    succeeds(&[
         "simulate",
         "--out",
         a.to_str().expect("utf8"),
         "--tmd",
         "none",
     ]);
-    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let b = scratch("quiet-b.csv");
     std::fs::copy(&a, &b).expect("copy");
     let (table, png) = (scratch("quiet.csv"), scratch("quiet.png"));
-    let r = spanlab(&[
+    succeeds(&[
         "monitor",
         a.to_str().expect("utf8"),
         b.to_str().expect("utf8"),
@@ -784,7 +787,6 @@ fn monitoring_records_without_a_tmd_still_draws_its_figure() {
         "--figure",
         png.to_str().expect("utf8"),
     ]);
-    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     assert_eq!(&std::fs::read(&png).expect("figure")[..4], b"\x89PNG");
 }
 
@@ -809,13 +811,12 @@ fn a_pipelines_blind_load_stage_gives_features_without_an_identify_stage() {
     )
     .expect("pipeline");
     let out = scratch("blind-load-out");
-    let r = spanlab(&[
+    succeeds(&[
         "run",
         pipeline.to_str().expect("utf8"),
         "--out",
         out.to_str().expect("utf8"),
     ]);
-    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     // The record's own fundamental, 7 Hz, in the row.
     let table = std::fs::read_to_string(out.join("f.csv")).expect("features");
     let (head, row) = table.split_once('\n').expect("rows");

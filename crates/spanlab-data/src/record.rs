@@ -155,8 +155,9 @@ pub(crate) fn time_base(
     // would alias the record. (A wireless sensor's dropped sample or four are resampled; a
     // lost packet longer than that is refused, --resample or not: split the record.)
     let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-    steps.sort_by(f64::total_cmp);
-    let median = steps[steps.len() / 2];
+    // (A selection, not a sort: a long record has millions of steps.)
+    let mid = steps.len() / 2;
+    let median = *steps.select_nth_unstable_by(mid, f64::total_cmp).1;
     if let Some(k) = (1..n).find(|&k| t[k] - t[k - 1] > 5.0 * median) {
         return Err(DataError::at(
             path,

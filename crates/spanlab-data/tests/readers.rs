@@ -183,25 +183,20 @@ fn lvm_reads_names_units_and_rate() {
 
 #[test]
 fn a_spreadsheets_byte_order_mark_is_not_part_of_the_first_name() {
-    let body: String = (0..300)
-        .map(|k| format!("{},{}\n", k as f64 / 100.0, (k % 5) as f64))
-        .collect();
-    let p = write(
-        "bom.csv",
-        format!("\u{feff}time_s,acc_L1_m_per_s2\n{body}").as_bytes(),
-    );
+    // 3 s at 100 Hz, each field wrapped in `q`.
+    let csv = |q: &str| -> String {
+        let rows: String = (0..300)
+            .map(|k| format!("{q}{}{q},{q}{}{q}\n", k as f64 / 100.0, (k % 5) as f64))
+            .collect();
+        format!("{q}time_s{q},{q}acc_L1_m_per_s2{q}\n{rows}")
+    };
+    let p = write("bom.csv", format!("\u{feff}{}", csv("")).as_bytes());
     let r = read_record(&p, &ReadOptions::default()).expect("BOM read");
     assert_eq!(r.channels.len(), 1);
     assert_eq!(r.channels[0].name, "L1");
     assert!((r.fs_hz - 100.0).abs() < 1e-9);
     // Spreadsheets also quote every field.
-    let quoted: String = (0..300)
-        .map(|k| format!("\"{}\",\"{}\"\n", k as f64 / 100.0, (k % 5) as f64))
-        .collect();
-    let p = write(
-        "quoted.csv",
-        format!("\"time_s\",\"acc_L1_m_per_s2\"\n{quoted}").as_bytes(),
-    );
+    let p = write("quoted.csv", csv("\"").as_bytes());
     let q = read_record(&p, &ReadOptions::default()).expect("quoted read");
     assert_eq!(q.channels[0].name, "L1");
     assert_eq!(q.channels[0].samples, r.channels[0].samples);

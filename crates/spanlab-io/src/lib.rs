@@ -94,9 +94,14 @@ fn identity(path: &Path) -> PathBuf {
 /// them all fails before it writes any: no output is the same file as another or as an
 /// input (an output would replace a record being read, or one output another), none is a
 /// folder, and each can be written (its folder is created, a temporary made there and
-/// removed). `outputs` are (the flag or key that names it, path); `inputs`, the files read.
-pub fn check_outputs(outputs: &[(&str, &Path)], inputs: &[&Path]) -> Result<(), IoError> {
-    for (flag, path) in outputs {
+/// removed). `outputs` are (the flag or key that names it, path; None where not asked for);
+/// `inputs`, the files read.
+pub fn check_outputs(outputs: &[(&str, Option<&Path>)], inputs: &[&Path]) -> Result<(), IoError> {
+    let outputs: Vec<(&str, &Path)> = outputs
+        .iter()
+        .filter_map(|&(flag, p)| p.map(|p| (flag, p)))
+        .collect();
+    for (flag, path) in &outputs {
         if path.is_dir() {
             return Err(IoError::new(
                 path,
@@ -107,6 +112,7 @@ pub fn check_outputs(outputs: &[(&str, &Path)], inputs: &[&Path]) -> Result<(), 
     }
     // With every folder there, `..` and linked folders resolve.
     let ids: Vec<PathBuf> = outputs.iter().map(|(_, p)| identity(p)).collect();
+    let input_ids: Vec<PathBuf> = inputs.iter().map(|p| identity(p)).collect();
     for (i, (flag, path)) in outputs.iter().enumerate() {
         if let Some((other, _)) = outputs[..i].iter().zip(&ids).find(|(_, id)| **id == ids[i]) {
             return Err(IoError::new(
@@ -117,7 +123,7 @@ pub fn check_outputs(outputs: &[(&str, &Path)], inputs: &[&Path]) -> Result<(), 
                 ),
             ));
         }
-        if inputs.iter().any(|input| identity(input) == ids[i]) {
+        if input_ids.contains(&ids[i]) {
             return Err(IoError::new(
                 path,
                 format!("{flag} names a file that is read as input: give another output file"),
@@ -250,23 +256,29 @@ mod tests {
         let input = d.join("in.csv");
         std::fs::write(&input, b"time_s\n").expect("input");
         let (a, b) = (d.join("a.csv"), d.join("sub/b.png"));
+        let (a, b, input) = (a.as_path(), b.as_path(), input.as_path());
+        let twice =
+            |again: &Path| check_outputs(&[("--out", Some(a)), ("--rrd", Some(again))], &[]);
         // The same file, spelt through a folder not made yet.
-        let again = d.join("new/../a.csv");
-        let e = check_outputs(&[("--out", &a), ("--rrd", &again)], &[]).expect_err("twice");
+        let e = twice(&d.join("new/../a.csv")).expect_err("twice");
         assert!(e.reason.contains("both --out and --rrd"), "{e}");
-        check_outputs(&[("--out", &a), ("--figure", &b)], &[&input]).expect("distinct");
+        check_outputs(
+            &[("--out", Some(a)), ("--figure", Some(b)), ("--rrd", None)],
+            &[input],
+        )
+        .expect("distinct");
         assert!(leftovers(&d).is_empty() && leftovers(&d.join("sub")).is_empty());
         // The same file, spelt another way.
-        let again = d.join("sub/../a.csv");
-        let e = check_outputs(&[("--out", &a), ("--rrd", &again)], &[]).expect_err("twice");
+        let e = twice(&d.join("sub/../a.csv")).expect_err("twice");
         assert!(e.reason.contains("both --out and --rrd"), "{e}");
-        let e = check_outputs(&[("--out", &input)], &[&input]).expect_err("input");
+        let e = check_outputs(&[("--out", Some(input))], &[input]).expect_err("input");
         assert!(e.reason.contains("read as input"), "{e}");
-        let e = check_outputs(&[("--out", &d)], &[]).expect_err("folder");
+        let e = check_outputs(&[("--out", Some(&d))], &[]).expect_err("folder");
         assert!(e.reason.contains("folder"), "{e}");
         #[cfg(target_os = "linux")]
         {
-            let e = check_outputs(&[("--rrd", Path::new("/proc/x.rrd"))], &[]).expect_err("ro");
+            let ro = Path::new("/proc/x.rrd");
+            let e = check_outputs(&[("--rrd", Some(ro))], &[]).expect_err("ro");
             assert!(e.reason.contains("temporary"), "{e}");
         }
         let _ = std::fs::remove_dir_all(&d);

@@ -286,6 +286,20 @@ fn bad_input_is_an_error_not_a_panic() {
     assert!(Stft::new(&cfg, 128.0).is_err());
 }
 
+/// A Welch PSD of Hann segments of `nperseg`, padded 2× (as the analysis takes it).
+fn padded_psd(x: &[f64], fs: f64, nperseg: usize) -> spanlab_signal::Spectrum {
+    welch(
+        x,
+        fs,
+        &WelchConfig {
+            nperseg,
+            nfft: Some(2 * nperseg),
+            ..WelchConfig::default()
+        },
+    )
+    .expect("psd")
+}
+
 #[test]
 fn free_decay_gives_back_the_damping_of_a_decaying_mode() {
     use spanlab_signal::{free_decay_damping, lowest_peak_hz};
@@ -318,16 +332,7 @@ fn free_decay_gives_back_the_damping_of_a_decaying_mode() {
         );
         assert!(d.r_squared > 0.99, "{f} Hz: r² {}", d.r_squared);
         let nperseg = 4 * fs as usize;
-        let psd = welch(
-            &x,
-            fs,
-            &WelchConfig {
-                nperseg,
-                nfft: Some(2 * nperseg),
-                ..WelchConfig::default()
-            },
-        )
-        .expect("psd");
+        let psd = padded_psd(&x, fs, nperseg);
         let f0 = lowest_peak_hz(&psd, 1.0, 400.0, 10.0, fs / nperseg as f64).expect("peak");
         assert!((f0 - f).abs() < 0.1, "fundamental {f0} vs {f}");
     }
@@ -344,16 +349,7 @@ fn a_pure_tones_fundamental_is_the_tone_not_its_windows_side_lobe() {
         .map(|k| (2.0 * PI * 7.0 * k as f64 / fs).sin())
         .collect();
     let nperseg = 400;
-    let psd = welch(
-        &x,
-        fs,
-        &WelchConfig {
-            nperseg,
-            nfft: Some(2 * nperseg),
-            ..WelchConfig::default()
-        },
-    )
-    .expect("psd");
+    let psd = padded_psd(&x, fs, nperseg);
     let f0 = lowest_peak_hz(&psd, 1.0, 40.0, 10.0, fs / nperseg as f64).expect("peak");
     assert!((f0 - 7.0).abs() < 0.01, "{f0}");
     // Read on the lines alone (resolution 0: nothing is leakage) it is the side lobe.

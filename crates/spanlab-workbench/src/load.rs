@@ -43,23 +43,20 @@ impl Default for LoadRequest {
 
 /// Checks a command's outputs (flag, path; None where not asked for) before it writes any
 /// ([`spanlab_io::check_outputs`]): none the same file as another, as a file `req` names or
-/// as a record read (a manifest's), each writable.
-pub fn check_outputs(
+/// as a record read (`records`: each one's `source`, a manifest's records among them),
+/// each writable.
+pub fn check_outputs<'a>(
     outputs: &[(&str, Option<&Path>)],
     req: &LoadRequest,
-    records: &[Record],
+    records: impl IntoIterator<Item = &'a Record>,
 ) -> Result<()> {
-    let outs: Vec<(&str, &Path)> = outputs
-        .iter()
-        .filter_map(|(flag, p)| p.map(|p| (*flag, p)))
-        .collect();
     let inputs: Vec<&Path> = req
         .files
         .iter()
         .map(PathBuf::as_path)
-        .chain(records.iter().map(|r| r.source.as_path()))
+        .chain(records.into_iter().map(|r| r.source.as_path()))
         .collect();
-    spanlab_io::check_outputs(&outs, &inputs)?;
+    spanlab_io::check_outputs(outputs, &inputs)?;
     Ok(())
 }
 

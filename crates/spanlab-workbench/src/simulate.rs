@@ -225,13 +225,7 @@ pub fn simulate_command(
     log: crate::log::Log,
 ) -> Result<SimulateReport> {
     let options = solver_options(cfg, req);
-    spanlab_io::check_outputs(
-        &[("--out", out), ("--rrd", recording.rrd.as_deref())]
-            .into_iter()
-            .filter_map(|(flag, p)| p.map(|p| (flag, p)))
-            .collect::<Vec<_>>(),
-        &[],
-    )?;
+    spanlab_io::check_outputs(&[("--out", out), ("--rrd", recording.rrd.as_deref())], &[])?;
     let t0 = std::time::Instant::now();
     let simulation = simulate(cfg, req)?;
     let r = &simulation.response;

@@ -470,9 +470,7 @@ pub fn sweep(cfg: &WorkspaceConfig, req: &SweepRequest, log: Log) -> Result<Swee
             req.out.display()
         );
     }
-    if let Some(rrd) = &req.recording.rrd {
-        spanlab_io::check_outputs(&[("--rrd", rrd)], &[])?;
-    }
+    spanlab_io::check_outputs(&[("--rrd", req.recording.rrd.as_deref())], &[])?;
     let mut sc = match &req.spec {
         Some(p) => read_spec(p)?,
         None => SweepConfig::default(),
