@@ -17,6 +17,7 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::correlation::LagWindow;
 use crate::error::ModalError;
 use crate::fdd::{
     FddOptions, SingularSpectrum, SpectrumPlan, fdd_mode, fdd_peaks, singular_spectrum,
@@ -44,8 +45,9 @@ pub enum Method {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum Excitation {
-    /// Decide from the record's envelope: a free decay when the last quarter's RMS is
-    /// under a tenth of the loudest second's and that second lies in the first half.
+    /// Decide from the record's envelope: a free decay when the loudest second lies in the
+    /// first half and, from it on, the seconds' RMS falls to under a tenth (the last
+    /// quarter's mean) or falls steadily (see `decays_steadily`).
     #[default]
     Auto,
     /// Stationary broadband (ambient) excitation: correlations are the system's free
@@ -260,6 +262,39 @@ pub fn check_channels(
     Ok((n, means))
 }
 
+/// Whether the windows' RMS from the loudest on falls as a free decay's does, though not yet
+/// to a tenth (a lightly damped low mode: 3 Hz at 0.3 % keeps a third of its amplitude after
+/// 20 s): ln RMS against time falls by at least ln 2 over the windows on a straight-line
+/// fit that explains at least `DECAY_MIN_R2` of its variance. A stationary record's RMS
+/// has no such trend.
+fn decays_steadily(rms: &[f64]) -> bool {
+    let n = rms.len();
+    if n < 4 || !rms.iter().all(|v| v.is_finite() && *v > 0.0) {
+        return false;
+    }
+    let t_mean = (n - 1) as f64 / 2.0;
+    let y: Vec<f64> = rms.iter().map(|v| v.ln()).collect();
+    let y_mean = y.iter().sum::<f64>() / n as f64;
+    let (mut sty, mut stt, mut syy) = (0.0, 0.0, 0.0);
+    for (k, v) in y.iter().enumerate() {
+        let (dt, dy) = (k as f64 - t_mean, v - y_mean);
+        sty += dt * dy;
+        stt += dt * dt;
+        syy += dy * dy;
+    }
+    let slope = sty / stt;
+    let r2 = if syy > 0.0 {
+        sty * sty / (stt * syy)
+    } else {
+        0.0
+    };
+    slope * (n - 1) as f64 <= -std::f64::consts::LN_2 && r2 >= DECAY_MIN_R2
+}
+
+/// Share of ln RMS's variance a free decay's straight-line fall explains (see
+/// [`decays_steadily`]).
+const DECAY_MIN_R2: f64 = 0.8;
+
 fn decide_excitation(x: &[&[f64]], fs_hz: f64, asked: Excitation) -> (Excitation, usize) {
     let n = x[0].len();
     let win = (fs_hz.round() as usize).clamp(1, n);
@@ -288,7 +323,7 @@ fn decide_excitation(x: &[&[f64]], fs_hz: f64, asked: Excitation) -> (Excitation
         .fold((0, 0.0f64), |m, (k, v)| if *v > m.1 { (k, *v) } else { m });
     let tail = &rms[count * 3 / 4..];
     let tail_mean = tail.iter().sum::<f64>() / tail.len() as f64;
-    let decays = tail_mean < 0.1 * max && k_max < count / 2;
+    let decays = k_max < count / 2 && (tail_mean < 0.1 * max || decays_steadily(&rms[k_max..]));
     let chosen = match asked {
         Excitation::Auto if decays => Excitation::FreeDecay,
         Excitation::Auto => Excitation::Ambient,
@@ -512,6 +547,19 @@ pub fn identify_modes(
         Method::Ssi => SpectrumPlan::display(fs, band),
         Method::Fdd | Method::Efdd => SpectrumPlan::analysis(excitation == Excitation::FreeDecay),
     };
+    // A free decay's correlations over one window of reference samples: its poles exactly
+    // (the unbiased window reads a lightly damped mode's damping low).
+    let o_ssi = ModalOptions {
+        ssi: SsiOptions {
+            lag_window: match excitation {
+                Excitation::FreeDecay => LagWindow::Fixed,
+                _ => LagWindow::Unbiased,
+            },
+            ..o.ssi.clone()
+        },
+        ..o.clone()
+    };
+    let o = &o_ssi;
     // The spectrum and the SSI are independent: side by side (the SSI's symmetric
     // eigen-decomposition runs on one core).
     let (spectrum, ssi) = rayon::join(

@@ -20,7 +20,7 @@ use nalgebra::Complex;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::correlation::correlations;
+use crate::correlation::{LagWindow, correlations};
 use crate::eigen::{EigenPair, upper_eigenpairs};
 use crate::error::ModalError;
 use crate::mac::{mpc, mpd_deg};
@@ -104,6 +104,11 @@ pub struct SsiOptions {
     /// Divide each channel by its standard deviation before the correlations (shapes are
     /// scaled back), so that channels of very different levels weigh alike.
     pub scale_channels: bool,
+    /// The correlations' lag window: [`LagWindow::Fixed`] for a free decay (its poles
+    /// exactly), [`LagWindow::Unbiased`] for a stationary record. Set from the record's
+    /// excitation ([`crate::modes::identify_modes`]), not read from a configuration.
+    #[serde(skip)]
+    pub lag_window: LagWindow,
 }
 
 impl Default for SsiOptions {
@@ -113,6 +118,7 @@ impl Default for SsiOptions {
             orders: OrderRange::default(),
             references: None,
             scale_channels: true,
+            lag_window: LagWindow::Unbiased,
         }
     }
 }
@@ -219,7 +225,7 @@ pub fn ssi_cov(
         .iter()
         .map(|&(_, s)| if opts.scale_channels { s } else { 1.0 })
         .collect();
-    let mut corr = correlations(&views, &refs, max_lag);
+    let mut corr = correlations(&views, &refs, max_lag, opts.lag_window);
     for j in 0..=max_lag {
         for a in 0..l {
             for (b, &rb) in refs.iter().enumerate() {
