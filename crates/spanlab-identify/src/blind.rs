@@ -197,16 +197,24 @@ pub struct DetectionCriteria {
     /// in ten (seed 1: 208 modes in 49–50 Hz against about 12 per hertz around it), and it
     /// made pairs with the second bending mode.
     pub band_edge_fraction: f64,
-    /// The drift test of a winning pair on an ambient record ([`crate::drift`]): fewest
+    /// The drift test of a winning pair ([`crate::drift`]): fewest
     /// segments that resolve the pair…
     pub drift_min_segments: usize,
     /// …the trend's tail probability at most this…
     pub drift_max_p_value: f64,
     /// …and its turn (the lower mode's share rising from both ends of the record to
-    /// mid-record) at least this, nepers: then the pair is one mode that drifted. Chosen on
+    /// mid-record) at least this, nepers, on a record read as ambient: then the pair is one
+    /// mode that drifted. Chosen on
     /// the development draw (seed 1): bare crossings' pairs turn by 4.7–14 nepers (21 of
     /// 25), TMD pairs on ambient records by at most 0.7, free decays' by at most 3.2.
     pub drift_min_turn_np: f64,
+    /// The turn that makes a pair one drifting mode on a record read as a free decay,
+    /// nepers. A crossing is loudest at the mass's entry and may decay from it like a blow
+    /// (and so be read as a free decay, `spanlab_modal::Excitation`); a free decay's pair,
+    /// whose modes die out at different rates down to the noise, bends its share too, but
+    /// less. Chosen on the development draw (seed 1): the bare crossing read as a free decay
+    /// whose pair won turns by 10.4 nepers, the TMD pairs of hammer tests by up to 4.1.
+    pub drift_min_turn_free_decay_np: f64,
 }
 
 impl Default for DetectionCriteria {
@@ -261,6 +269,7 @@ impl Default for DetectionCriteria {
             drift_min_segments: 6,
             drift_max_p_value: 0.05,
             drift_min_turn_np: 4.0,
+            drift_min_turn_free_decay_np: 6.0,
         }
     }
 }
@@ -1175,9 +1184,9 @@ fn drift_smear(
     })
 }
 
-/// The `drift` test of a pair on a stationary record (see [`crate::drift`]): its evidence,
-/// and whether the two modes take turns (one mode that drifted), or None where the test
-/// does not run.
+/// The `drift` test of a pair (see [`crate::drift`]) on a record read as ambient or as a
+/// free decay (whose threshold is `drift_min_turn_free_decay_np`): its evidence, and whether
+/// the two modes take turns (one mode that drifted), or None where the test does not run.
 fn drift_evidence(
     modal: &ModalResult,
     signals: Option<StructureSignals<'_>>,
@@ -1186,7 +1195,7 @@ fn drift_evidence(
     c: &DetectionCriteria,
 ) -> Option<(Evidence, bool)> {
     let dr = signals
-        .filter(|_| modal.excitation == Excitation::Ambient)
+        .filter(|_| modal.excitation != Excitation::Auto)
         .and_then(|s| {
             pair_drift(
                 s,
@@ -1195,7 +1204,11 @@ fn drift_evidence(
                 c.drift_min_segments,
             )
         })?;
-    let drifts = dr.p_value <= c.drift_max_p_value && dr.turn_np >= c.drift_min_turn_np;
+    let min_turn_np = match modal.excitation {
+        Excitation::FreeDecay => c.drift_min_turn_free_decay_np,
+        _ => c.drift_min_turn_np,
+    };
+    let drifts = dr.p_value <= c.drift_max_p_value && dr.turn_np >= min_turn_np;
     let e = Evidence {
         test: "drift",
         llr: 0.0,
@@ -1668,8 +1681,8 @@ fn detect_on_modes(
             ..TmdDecision::undecided(String::new(), evidence)
         };
     }
-    // A pair on a stationary record must ring together; one mode pulled down and let back
-    // by a mass on the span takes turns at the two frequencies.
+    // A pair must ring together (a structure + TMD is time-invariant); one mode pulled down
+    // and let back by a mass on the span takes turns at the two frequencies.
     if let Some((e, drifts)) = drift_evidence(modal, signals, lo_m, hi_m, c) {
         evidence.push(e);
         if drifts {

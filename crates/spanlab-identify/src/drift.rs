@@ -283,6 +283,41 @@ mod tests {
         assert!((158..=242).contains(&below), "{below} of 4000 below 0.05");
     }
 
+    /// A free decay's pair (two modes ringing down from a blow at different rates, into
+    /// white noise that they reach within the record or not) bends its share, but does not
+    /// turn by the free-decay threshold: the share moves one way, then flattens at the noise
+    /// (measured: at most 3.2 nepers over these 12 records).
+    #[test]
+    fn a_free_decays_pair_does_not_turn_by_the_free_decay_threshold() {
+        let fs = 128.0;
+        let n = (20.0 * fs) as usize;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(10);
+        let c = crate::DetectionCriteria::default();
+        let mut worst: f64 = 0.0;
+        for (xi_lo, xi_hi) in [(0.003, 0.0075), (0.0075, 0.003), (0.01, 0.03), (0.03, 0.01)] {
+            for noise in [1e-3, 1e-2, 1e-1] {
+                let x: Vec<f64> = (0..n)
+                    .map(|j| {
+                        let t = j as f64 / fs;
+                        let decay = |f: f64, xi: f64| {
+                            let w = 2.0 * PI * f;
+                            (-xi * w * t).exp() * (w * t).sin()
+                        };
+                        let e: f64 = StandardNormal.sample(&mut rng);
+                        decay(9.0, xi_lo) + decay(10.5, xi_hi) + noise * e
+                    })
+                    .collect();
+                if let Some(d) = signals(&[x.as_slice()]) {
+                    worst = worst.max(d.turn_np);
+                }
+            }
+        }
+        assert!(
+            worst < c.drift_min_turn_free_decay_np,
+            "turn {worst:.2} nepers"
+        );
+    }
+
     /// One mode whose frequency falls from 10.5 to 9 Hz towards mid-record and returns (a
     /// mass crossing the span) takes turns at the two frequencies: a tiny tail probability
     /// and a share that moves many-fold.
