@@ -204,9 +204,9 @@ pub struct DetectionCriteria {
     pub drift_max_p_value: f64,
     /// …and its turn (the lower mode's share rising from both ends of the record to
     /// mid-record) at least this, nepers, on a record read as ambient: then the pair is one
-    /// mode that drifted. Chosen on
-    /// the development draw (seed 1): bare crossings' pairs turn by 4.7–14 nepers (21 of
-    /// 25), TMD pairs on ambient records by at most 0.7, free decays' by at most 3.2.
+    /// mode that drifted. Chosen on the development draw (seed 1): bare crossings' pairs
+    /// turn by 4.7–14 nepers (21 of 25), TMD pairs on ambient records by at most 0.7, free
+    /// decays' by at most 3.2.
     pub drift_min_turn_np: f64,
     /// The turn that makes a pair one drifting mode on a record read as a free decay,
     /// nepers. A crossing is loudest at the mass's entry and may decay from it like a blow
