@@ -417,19 +417,20 @@ struct SsiOutcome {
     seconds: (f64, f64),
 }
 
-/// The SSI modes of one (decimated) record segment.
+/// The SSI modes of one (decimated) record segment, its correlations over `window`.
 fn ssi_modes(
     x: &[&[f64]],
     fs: f64,
     band: (f64, f64),
     o: &ModalOptions,
+    window: LagWindow,
 ) -> Result<SsiOutcome, ModalError> {
     let t0 = std::time::Instant::now();
     // Shapes only for the poles the stabilisation's physical filter can keep.
     let c = &o.criteria;
     let physical =
         |f: f64, xi: f64| xi > 0.0 && xi <= c.max_damping_ratio && f >= band.0 && f <= band.1;
-    let model = ssi_cov(x, fs, &o.ssi, band.0, &physical)?;
+    let model = ssi_cov(x, fs, &o.ssi, window, band.0, &physical)?;
     let ssi_s = t0.elapsed().as_secs_f64();
     let mut poles = model.poles;
     label_poles(&mut poles, band, &o.criteria);
@@ -549,17 +550,10 @@ pub fn identify_modes(
     };
     // A free decay's correlations over one window of reference samples: its poles exactly
     // (the unbiased window reads a lightly damped mode's damping low).
-    let o_ssi = ModalOptions {
-        ssi: SsiOptions {
-            lag_window: match excitation {
-                Excitation::FreeDecay => LagWindow::Fixed,
-                _ => LagWindow::Unbiased,
-            },
-            ..o.ssi.clone()
-        },
-        ..o.clone()
+    let window = match excitation {
+        Excitation::FreeDecay => LagWindow::Fixed,
+        _ => LagWindow::Unbiased,
     };
-    let o = &o_ssi;
     // The spectrum and the SSI are independent: side by side (the SSI's symmetric
     // eigen-decomposition runs on one core).
     let (spectrum, ssi) = rayon::join(
@@ -567,7 +561,7 @@ pub fn identify_modes(
             let t0 = std::time::Instant::now();
             singular_spectrum(&views, fs, &o.fdd, plan).map(|s| (s, t0.elapsed().as_secs_f64()))
         },
-        || (o.method == Method::Ssi).then(|| ssi_modes(&views, fs, band, o)),
+        || (o.method == Method::Ssi).then(|| ssi_modes(&views, fs, band, o, window)),
     );
     let (spectrum, spectrum_s) = spectrum?;
     // From a second before the loudest one, so that the blow itself is inside: the response
@@ -610,7 +604,7 @@ pub fn identify_modes(
             (result.timings.ssi_s, result.timings.selection_s) = seconds;
             if o.segments {
                 let t0 = std::time::Instant::now();
-                segment_spread(&views, fs, band, o, block_rows, &mut modes);
+                segment_spread(&views, fs, band, o, window, block_rows, &mut modes);
                 result.timings.segments_s = t0.elapsed().as_secs_f64();
             }
             result.modes = modes;
@@ -674,6 +668,7 @@ fn segment_spread(
     fs: f64,
     band: (f64, f64),
     o: &ModalOptions,
+    window: LagWindow,
     block_rows: usize,
     modes: &mut [Mode],
 ) {
@@ -700,7 +695,7 @@ fn segment_spread(
         let part: Vec<&[f64]> = x.iter().map(|c| &c[s * seg..(s + 1) * seg]).collect();
         let Ok(SsiOutcome {
             modes: seg_modes, ..
-        }) = ssi_modes(&part, fs, band, &opts)
+        }) = ssi_modes(&part, fs, band, &opts, window)
         else {
             continue;
         };

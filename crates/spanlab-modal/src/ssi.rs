@@ -104,11 +104,6 @@ pub struct SsiOptions {
     /// Divide each channel by its standard deviation before the correlations (shapes are
     /// scaled back), so that channels of very different levels weigh alike.
     pub scale_channels: bool,
-    /// The correlations' lag window: [`LagWindow::Fixed`] for a free decay (its poles
-    /// exactly), [`LagWindow::Unbiased`] for a stationary record. Set from the record's
-    /// excitation ([`crate::modes::identify_modes`]), not read from a configuration.
-    #[serde(skip)]
-    pub lag_window: LagWindow,
 }
 
 impl Default for SsiOptions {
@@ -118,7 +113,6 @@ impl Default for SsiOptions {
             orders: OrderRange::default(),
             references: None,
             scale_channels: true,
-            lag_window: LagWindow::Unbiased,
         }
     }
 }
@@ -156,13 +150,15 @@ pub struct SsiModel {
 }
 
 /// Runs SSI-cov on equally long, finite `channels` sampled at `fs_hz`, for modes above
-/// `f_lo_hz`. Every pole is returned; only those for which `shapes_for(frequency_hz,
+/// `f_lo_hz`, the correlations over `window` ([`LagWindow::Fixed`] for a free decay, whose
+/// poles it gives exactly; [`LagWindow::Unbiased`] for a stationary record). Every pole is returned; only those for which `shapes_for(frequency_hz,
 /// damping_ratio)` holds get their shape formed (the others, which the stabilisation's
 /// physical filter drops anyway, carry an empty shape, MPC 0 and MPD NaN).
 pub fn ssi_cov(
     channels: &[&[f64]],
     fs_hz: f64,
     opts: &SsiOptions,
+    window: LagWindow,
     f_lo_hz: f64,
     shapes_for: &(dyn Fn(f64, f64) -> bool + Sync),
 ) -> Result<SsiModel, ModalError> {
@@ -225,7 +221,7 @@ pub fn ssi_cov(
         .iter()
         .map(|&(_, s)| if opts.scale_channels { s } else { 1.0 })
         .collect();
-    let mut corr = correlations(&views, &refs, max_lag, opts.lag_window);
+    let mut corr = correlations(&views, &refs, max_lag, window);
     for j in 0..=max_lag {
         for a in 0..l {
             for (b, &rb) in refs.iter().enumerate() {

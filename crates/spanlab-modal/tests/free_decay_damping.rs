@@ -5,19 +5,17 @@
 //! a 0.3 % mode at 3 Hz read about a third of its damping (its correlations' sums shorten
 //! with the lag).
 
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
 use spanlab_modal::{Excitation, ModalOptions, identify_modes};
 
-/// x(t) = Σ_m φ_m e^{−ξ_m ω_m t} cos(ω_m √(1 − ξ_m²) t), t = k / fs, plus white noise of
-/// standard deviation `noise` (a fixed linear congruential stream).
+/// x(t) = Σ_m φ_m e^{−ξ_m ω_m t} cos(ω_m √(1 − ξ_m²) t), t = k / fs, plus white Gaussian
+/// noise of standard deviation `noise` (seeded).
 fn free_decay(modes: &[(f64, f64, [f64; 2])], fs: f64, seconds: f64, noise: f64) -> Vec<Vec<f64>> {
     let n = (fs * seconds) as usize;
-    let mut state = 0x2545_f491_4f6c_dd1du64;
-    let mut uniform = move || {
-        state = state
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    };
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    let normal = Normal::new(0.0, noise).expect("normal");
     (0..2)
         .map(|c| {
             (0..n)
@@ -30,8 +28,7 @@ fn free_decay(modes: &[(f64, f64, [f64; 2])], fs: f64, seconds: f64, noise: f64)
                             shape[c] * (-xi * w * t).exp() * (w * (1.0 - xi * xi).sqrt() * t).cos()
                         })
                         .sum();
-                    // Uniform of standard deviation `noise`.
-                    x + noise * 12f64.sqrt() * uniform()
+                    x + normal.sample(&mut rng)
                 })
                 .collect()
         })
