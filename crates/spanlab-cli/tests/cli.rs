@@ -723,6 +723,23 @@ fn specs_manifests_and_records_with_impossible_values_name_the_file_and_the_fiel
         .collect();
     let dead = put("dead.csv", &format!("time_s,acc_L1_m_per_s2\n{zeros}"));
     fails_naming(&["analyze", &dead], &["dead.csv", "L1", "constant"]);
+    // A finite sample whose square overflows (a corrupt value) is named, not read as a
+    // channel with an infinite spectrum.
+    let huge: String = (0..600)
+        .map(|k| {
+            let v = if k == 300 {
+                1e308
+            } else {
+                (k as f64 * 0.7).sin()
+            };
+            format!("{},{v}\n", k as f64 / 100.0)
+        })
+        .collect();
+    let huge = put("huge.csv", &format!("time_s,acc_L1_m_per_s2\n{huge}"));
+    fails_naming(
+        &["analyze", &huge],
+        &["huge.csv", "L1", "sample 300", "beyond any sensor's range"],
+    );
     // A report of the paper's claims without the runs that play them fails on reading the
     // pipeline, before a stage writes.
     let pipeline = put(

@@ -1,4 +1,5 @@
-//! CSV records: a header row (or column names given), one numeric column per channel.
+//! CSV records: a header row (or column names given), one numeric column per channel;
+//! fields separated by commas (or semicolons or tabs), quoted as RFC 4180 has it.
 
 use std::path::Path;
 
@@ -16,58 +17,104 @@ pub fn read_csv(path: &Path, opts: &ReadOptions) -> Result<Record, DataError> {
     parse_csv(path, &text, opts)
 }
 
-/// A field without its surrounding blanks and double quotes (`"0.5"`, as spreadsheets
-/// quote every field). A quoted comma is not read: it splits the field.
-fn unquote(field: &str) -> &str {
-    let t = field.trim();
-    t.strip_prefix('"')
-        .and_then(|u| u.strip_suffix('"'))
-        .map_or(t, str::trim)
+/// The field separator, from the first non-blank line outside its quotes: a comma where it
+/// has one, else a semicolon or a tab (spreadsheets with a decimal comma write `;`; some
+/// loggers tabs), else a comma (a single column).
+fn separator(text: &str) -> u8 {
+    let first = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("");
+    let mut quoted = false;
+    let outside: Vec<u8> = first
+        .bytes()
+        .filter(|&b| {
+            quoted ^= b == b'"';
+            !quoted && b != b'"'
+        })
+        .collect();
+    [b',', b';', b'\t']
+        .into_iter()
+        .find(|c| outside.contains(c))
+        .unwrap_or(b',')
 }
 
+/// A field's number: with a decimal point, or, where the separator is not a comma, with a
+/// decimal comma (`0,25`, as spreadsheets in many locales write it). None if it is neither.
+fn number(field: &str, separator: u8) -> Option<f64> {
+    field.parse().ok().or_else(|| {
+        (separator != b',' && field.contains(','))
+            .then(|| field.replacen(',', ".", 1).parse().ok())
+            .flatten()
+    })
+}
+
+/// Parses CSV text (RFC 4180 quoting: `"a,b"` is one field; blanks around fields and blank
+/// lines ignored; a UTF-8 byte-order mark ignored) into a record. Errors name `path`, the
+/// line and the column.
 pub(crate) fn parse_csv(path: &Path, text: &str, opts: &ReadOptions) -> Result<Record, DataError> {
     // A UTF-8 byte-order mark (spreadsheets' "CSV UTF-8") is not part of the first name.
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty())
+    let sep = separator(text);
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .delimiter(sep)
+        .from_reader(text.as_bytes());
+    let line_of = |r: &csv::StringRecord| r.position().map_or(0, |p| p.line() as usize);
+    let mut rows = reader
+        .records()
+        .map(|r| {
+            r.map_err(|e| {
+                let line = e.position().map(|p| p.line() as usize);
+                DataError::at(
+                    path,
+                    line,
+                    None,
+                    format!("not readable as CSV ({e}): fix the row"),
+                )
+            })
+        })
+        .filter(|r| !matches!(r, Ok(rec) if rec.iter().all(str::is_empty)))
         .peekable();
-    let Some(&(_, first)) = lines.peek() else {
-        return Err(DataError::at(
-            path,
-            None,
-            None,
-            "the file is empty: give a CSV with a header row",
-        ));
+    let first = match rows.peek() {
+        None => {
+            return Err(DataError::at(
+                path,
+                None,
+                None,
+                "the file is empty: give a CSV with a header row",
+            ));
+        }
+        Some(Err(_)) => return Err(rows.next().and_then(Result::err).expect("peeked error")),
+        Some(Ok(first)) => first.clone(),
     };
-    let looks_numeric = first.split(',').all(|f| f.trim().parse::<f64>().is_ok());
+    let looks_numeric = first.iter().all(|f| number(f, sep).is_some());
     let names: Vec<String> = match (&opts.columns, looks_numeric) {
         (Some(cols), _) => {
             if !looks_numeric {
-                lines.next(); // a header row is there too: the given names win
+                rows.next(); // a header row is there too: the given names win
             }
             cols.clone()
         }
         (None, false) => {
-            let (_, header) = lines.next().unwrap_or((0, ""));
-            header.split(',').map(|c| unquote(c).to_string()).collect()
+            rows.next();
+            first.iter().map(str::to_string).collect()
         }
         (None, true) => {
             return Err(DataError::at(
                 path,
-                Some(1),
+                Some(line_of(&first)),
                 None,
                 "the first row holds numbers, not column names: add a header row (e.g. time_s,acc_L1_m_per_s2) \
                  or name the columns with --columns time_s,a0",
             ));
         }
     };
+    let header_line = line_of(&first);
     for (i, c) in names.iter().enumerate() {
         if c.is_empty() {
             return Err(DataError::at(
                 path,
-                Some(1),
+                Some(header_line),
                 None,
                 format!("column {} has no name: name every column", i + 1),
             ));
@@ -75,7 +122,7 @@ pub(crate) fn parse_csv(path: &Path, text: &str, opts: &ReadOptions) -> Result<R
         if names[..i].contains(c) {
             return Err(DataError::at(
                 path,
-                Some(1),
+                Some(header_line),
                 Some(c),
                 "this column name appears twice: give each column its own name",
             ));
@@ -83,29 +130,37 @@ pub(crate) fn parse_csv(path: &Path, text: &str, opts: &ReadOptions) -> Result<R
     }
     let mut data: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
     let mut first_line = None;
-    for (idx, line) in lines {
-        let lineno = idx + 1;
+    for row in rows {
+        let row = row?;
+        let lineno = line_of(&row);
         first_line.get_or_insert(lineno);
-        let fields: Vec<&str> = line.split(',').collect();
-        if fields.len() != names.len() {
+        if row.len() != names.len() {
             return Err(DataError::at(
                 path,
                 Some(lineno),
                 None,
                 format!(
-                    "{} fields where there are {} columns: fix the row (is the separator a comma?)",
-                    fields.len(),
-                    names.len()
+                    "{} fields where there are {} columns: fix the row (is the separator `{}`?)",
+                    row.len(),
+                    names.len(),
+                    char::from(sep).escape_default()
                 ),
             ));
         }
-        for (j, f) in fields.iter().enumerate() {
-            let v: f64 = unquote(f).parse().map_err(|_| {
+        for (j, f) in row.iter().enumerate() {
+            let v = number(f, sep).ok_or_else(|| {
                 DataError::at(
                     path,
                     Some(lineno),
                     Some(&names[j]),
-                    format!("`{}` is not a number: fix or remove the row", f.trim()),
+                    if sep == b',' && f.contains(',') {
+                        format!(
+                            "`{f}` is not a number: a decimal comma needs `;` or tabs between \
+                             fields; re-export with decimal points or another separator"
+                        )
+                    } else {
+                        format!("`{f}` is not a number: fix or remove the row")
+                    },
                 )
             })?;
             if !v.is_finite() {
@@ -125,7 +180,7 @@ pub(crate) fn parse_csv(path: &Path, text: &str, opts: &ReadOptions) -> Result<R
         names,
         data,
         time_col,
-        first_line.unwrap_or(2),
+        first_line.unwrap_or(header_line + 1),
         opts.unit.unwrap_or(Unit::MPerS2),
         opts,
     )

@@ -1,8 +1,10 @@
 //! LabVIEW Measurement (LVM) text files, as the USC footbridge records are written: a file
 //! header and a channel header, each closed by a line starting `***End_of_Header***`, then a
-//! row of column names (`X_Value`, the channels, `Comment`) and comma-separated rows. The
-//! unit comes from `Y_Unit_Label`; the rate from the whole time span, since both `Delta_X`
-//! and the printed time column are rounded.
+//! row of column names (`X_Value`, the channels, `Comment`) and the rows. Fields are
+//! separated as the header's `Separator` says (`Tab`, LabVIEW's default, or `Comma`), numbers
+//! written with the `Decimal_Separator` (`.` or `,`). The unit comes from `Y_Unit_Label`; the
+//! rate from the whole time span, since both `Delta_X` and the printed time column are
+//! rounded. One data segment is read: a file of several is refused, with the fix.
 
 use std::path::Path;
 
@@ -36,15 +38,50 @@ pub(crate) fn parse_lvm(path: &Path, text: &str, opts: &ReadOptions) -> Result<R
             "an LVM file needs two header blocks, each ending with `***End_of_Header***`: the file is truncated or not LVM",
         ));
     };
-    if lines
+    // `Separator<sep>Tab` or `Separator<sep>Comma` in the file header; Tab when absent.
+    let sep = match lines[..ends[0]].iter().find(|l| l.starts_with("Separator")) {
+        None => '\t',
+        Some(l) => match l["Separator".len()..].trim_end_matches([',', '\t']) {
+            "\tTab" => '\t',
+            ",Comma" => ',',
+            other => {
+                return Err(DataError::at(
+                    path,
+                    Some(lines.iter().position(|x| x == l).unwrap_or(0) + 1),
+                    Some("Separator"),
+                    format!(
+                        "`Separator{}` is not an LVM separator: LabVIEW writes `Tab` or `Comma`",
+                        other.escape_default()
+                    ),
+                ));
+            }
+        },
+    };
+    if ends.len() > 2 {
+        return Err(DataError::at(
+            path,
+            Some(ends[2] + 1),
+            None,
+            format!(
+                "{} data segments (each after its own `***End_of_Header***`): spanlab reads one \
+                 record per file; save one segment per file (LabVIEW: `Segment headers` off, or \
+                 one file per acquisition)",
+                ends.len() - 1
+            ),
+        ));
+    }
+    // `Decimal_Separator<sep>.` or `Decimal_Separator<sep>,`.
+    let decimal_comma = lines[..ends[0]]
         .iter()
-        .any(|l| l.starts_with("Separator,") && !l.starts_with("Separator,Comma"))
-    {
+        .filter_map(|l| l.strip_prefix("Decimal_Separator"))
+        .any(|v| v.chars().nth(1) == Some(','));
+    if decimal_comma && sep == ',' {
         return Err(DataError::at(
             path,
             None,
-            None,
-            "only comma-separated LVM is read: re-export with `Separator,Comma`",
+            Some("Decimal_Separator"),
+            "a decimal comma between comma-separated fields cannot be read: re-export with \
+             `Separator` Tab or a decimal point",
         ));
     }
     let unit = match lines[ends[0]..end]
@@ -55,7 +92,7 @@ pub(crate) fn parse_lvm(path: &Path, text: &str, opts: &ReadOptions) -> Result<R
             // One label per channel: each must be known, and all the same (the record
             // carries one unit).
             let labels: Vec<&str> = l
-                .split(',')
+                .split(sep)
                 .skip(1)
                 .map(str::trim)
                 .filter(|s| !s.is_empty())
@@ -104,7 +141,7 @@ pub(crate) fn parse_lvm(path: &Path, text: &str, opts: &ReadOptions) -> Result<R
             "no column names after the header: the file is truncated",
         )
     })?;
-    let cols: Vec<&str> = header.split(',').map(str::trim).collect();
+    let cols: Vec<&str> = header.split(sep).map(str::trim).collect();
     // X_Value is the time; a trailing `Comment` column is not a channel.
     let keep: Vec<usize> = (0..cols.len())
         .filter(|&i| !cols[i].is_empty() && cols[i] != "Comment")
@@ -124,10 +161,15 @@ pub(crate) fn parse_lvm(path: &Path, text: &str, opts: &ReadOptions) -> Result<R
         if line.trim().is_empty() {
             continue;
         }
-        let fields: Vec<&str> = line.split(',').collect();
+        let fields: Vec<&str> = line.split(sep).collect();
         for (slot, &i) in keep.iter().enumerate() {
             let raw = fields.get(i).map(|f| f.trim()).unwrap_or("");
-            let v: f64 = raw.parse().map_err(|_| {
+            let parsed = if decimal_comma {
+                raw.replacen(',', ".", 1).parse::<f64>()
+            } else {
+                raw.parse::<f64>()
+            };
+            let v: f64 = parsed.map_err(|_| {
                 DataError::at(
                     path,
                     Some(idx + 1),

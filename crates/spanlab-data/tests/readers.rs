@@ -182,6 +182,63 @@ fn lvm_reads_names_units_and_rate() {
 }
 
 #[test]
+fn tab_separated_lvm_with_decimal_commas_reads_as_the_comma_one() {
+    let rows = |sep: char, point: char| -> String {
+        (0..500)
+            .map(|k| {
+                let f = |v: f64| format!("{v:.6}").replace('.', &point.to_string());
+                format!(
+                    "{}{sep}{}{sep}{}\n",
+                    f(k as f64 / 1000.0),
+                    f(0.5),
+                    f(-0.25 * (k % 3) as f64)
+                )
+            })
+            .collect()
+    };
+    let comma = write("c.lvm", format!("{LVM}{}", rows(',', '.')).as_bytes());
+    let c = read_record(&comma, &ReadOptions::default()).expect("comma lvm");
+    // LabVIEW's default: tabs between fields; here with a decimal comma too.
+    let tab_header = LVM
+        .replace(',', "\t")
+        .replace("Separator\tComma", "Separator\tTab\nDecimal_Separator\t,");
+    for (name, point, header) in [
+        (
+            "t.lvm",
+            '.',
+            tab_header.replace("Decimal_Separator\t,\n", ""),
+        ),
+        ("tc.lvm", ',', tab_header.clone()),
+    ] {
+        let p = write(name, format!("{header}{}", rows('\t', point)).as_bytes());
+        let r = read_record(&p, &ReadOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(r.channels.len(), 2, "{name}");
+        assert_eq!(r.channels[1].samples, c.channels[1].samples, "{name}");
+        assert_eq!(r.fs_hz, c.fs_hz, "{name}");
+    }
+    // A third `***End_of_Header***` starts a second segment: refused, with the fix.
+    let two = format!(
+        "{LVM}{}Channels,2,,\n***End_of_Header***,,,\nX_Value,Acceleration_0,Acceleration_1,Comment\n{}",
+        rows(',', '.'),
+        rows(',', '.')
+    );
+    let e = err("seg.lvm", &two, &ReadOptions::default());
+    assert!(
+        e.contains("2 data segments") && e.contains("one segment per file"),
+        "{e}"
+    );
+    let e = err(
+        "sep.lvm",
+        &LVM.replace("Separator,Comma", "Separator,Semicolon"),
+        &ReadOptions::default(),
+    );
+    assert!(
+        e.contains("`Tab` or `Comma`") && e.contains("Separator"),
+        "{e}"
+    );
+}
+
+#[test]
 fn a_spreadsheets_byte_order_mark_is_not_part_of_the_first_name() {
     // 3 s at 100 Hz, each field wrapped in `q`.
     let csv = |q: &str| -> String {
@@ -200,6 +257,51 @@ fn a_spreadsheets_byte_order_mark_is_not_part_of_the_first_name() {
     let q = read_record(&p, &ReadOptions::default()).expect("quoted read");
     assert_eq!(q.channels[0].name, "L1");
     assert_eq!(q.channels[0].samples, r.channels[0].samples);
+}
+
+#[test]
+fn quoted_fields_semicolons_and_decimal_commas_read_as_spreadsheets_write_them() {
+    // 3 s at 100 Hz of a channel k mod 5 (exact in every notation below).
+    let expect: Vec<f64> = (0..300).map(|k| (k % 5) as f64 * 0.25).collect();
+    let body = |sep: &str, point: &str, q: &str| -> String {
+        let rows: String = (0..300)
+            .map(|k| {
+                let t = format!("{}", k as f64 / 100.0).replace('.', point);
+                let v = format!("{}", (k % 5) as f64 * 0.25).replace('.', point);
+                format!("{q}{t}{q}{sep}{q}{v}{q}{sep}1\n")
+            })
+            .collect();
+        format!("time_s{sep}\"acc_L1_m_per_s2\"{sep}\"gain, V/g\"\n{rows}")
+    };
+    // A quoted name holding the separator is one column (RFC 4180), not two.
+    for (sep, point, q) in [
+        (",", ".", ""),
+        (",", ".", "\""),
+        (";", ",", ""),
+        (";", ".", "\""),
+        ("\t", ",", ""),
+    ] {
+        let p = write("sheet.csv", body(sep, point, q).as_bytes());
+        let r = read_record(&p, &ReadOptions::default())
+            .unwrap_or_else(|e| panic!("separator {sep:?}, point {point:?}: {e}"));
+        let names: Vec<&str> = r.channels.iter().map(|c| c.name.as_str()).collect();
+        assert_eq!(names, ["L1", "gain, V/g"], "separator {sep:?}");
+        assert_eq!(r.channels[0].samples, expect, "separator {sep:?}");
+        assert!((r.fs_hz - 100.0).abs() < 1e-9);
+    }
+    // A decimal comma between comma-separated fields cannot be read: the error says why.
+    let e = err(
+        "comma.csv",
+        "time_s,a\n0,0,\"0,5\"\n",
+        &ReadOptions::default(),
+    );
+    assert!(e.contains("line 2") && e.contains("3 fields"), "{e}");
+    let e = err(
+        "comma2.csv",
+        "time_s,a\n0,\"0,5\"\n0.01,\"0,25\"\n",
+        &ReadOptions::default(),
+    );
+    assert!(e.contains("`0,5`") && e.contains("decimal comma"), "{e}");
 }
 
 /// Random bytes and mutated valid files (truncated, wrong separators, huge numbers, duplicate

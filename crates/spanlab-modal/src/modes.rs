@@ -248,6 +248,17 @@ pub fn check_channels(
                     "remove or interpolate non-finite samples",
                 ));
             }
+            // Finite samples whose squares overflow (|x| beyond 1e154): no accelerometer
+            // reads that, and the spectra would be infinite.
+            if !(s1.is_finite() && s2.is_finite()) {
+                let k = (0..c.len())
+                    .max_by(|&i, &j| c[i].abs().total_cmp(&c[j].abs()))
+                    .unwrap_or(0);
+                return Err(bad(
+                    format!("sample {k} is {:e}, beyond any sensor's range", c[k]),
+                    "check the file's unit and that sample (a corrupt value or a wrong column)",
+                ));
+            }
             let mean = s1 / n.max(1) as f64;
             let spread = hi - lo;
             if spread <= 1e-12 * mean.abs().max(1e-300) || spread == 0.0 {
