@@ -754,6 +754,27 @@ fn specs_manifests_and_records_with_impossible_values_name_the_file_and_the_fiel
         &["roles.toml", "roles.bare"],
     );
     assert!(!pout.join("features.csv").exists());
+    // A load stage's keys are named as the pipeline spells them, before a stage writes.
+    for (key, value) in [("f0_hz", "-1.0"), ("tail_s", "-2.0")] {
+        let pipeline = put(
+            "load-keys.toml",
+            &format!(
+                "name = \"p\"\ndescription = \"x\"\n\n[[stage]]\nkind = \"simulate\"\nid = \"a\"\n\n\
+                 [[stage]]\nkind = \"features\"\nfile = \"features.csv\"\n\n[[stage]]\nkind = \"load\"\n\
+                 id = \"m\"\nfile = {rec:?}\n{key} = {value}\n"
+            ),
+        );
+        let pout = scratch("load-keys-out");
+        fails_naming(
+            &["run", &pipeline, "--out", pout.to_str().expect("utf8")],
+            &[
+                "load-keys.toml",
+                "stage 3 (load `m`)",
+                &format!("{key} = -"),
+            ],
+        );
+        assert!(!pout.join("features.csv").exists());
+    }
     // A figure is PNG: another name is refused, as is a time range given backwards.
     fails_naming(
         &["modes", &rec, "--out", &put("d.jpg", "")],

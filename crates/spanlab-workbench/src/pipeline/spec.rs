@@ -122,7 +122,8 @@ pub struct LoadStage {
     /// Resample an uneven time base.
     #[serde(default)]
     pub resample: bool,
-    /// The structure's fundamental f_s in Hz for identification (default: the model's).
+    /// A prior on the bare structure's fundamental f_s, Hz, as `analyze --f0-hz` (default:
+    /// `identify.f0_hz`; "auto" there: blind).
     #[serde(default)]
     pub f0_hz: Option<f64>,
     /// Free-vibration tail for the tail test, s (default: the configuration's).
@@ -411,6 +412,29 @@ pub fn read(path: &Path) -> Result<Pipeline> {
                         "t_range_s = [{a}, {b}]: give [start, end] in s, start first"
                     )));
                 }
+            }
+        }
+        // A load stage's identification keys, checked before any stage writes and named as
+        // the pipeline spells them (not as `analyze`'s flags).
+        if let Stage::Load(l) = s {
+            let at = |what: String| {
+                crate::error::invalid(format!(
+                    "{}: stage {} (load `{}`): {what}",
+                    path.display(),
+                    i + 1,
+                    l.id
+                ))
+            };
+            if let Some(f) = l.f0_hz.filter(|f| !(f.is_finite() && *f > 0.0)) {
+                return Err(at(format!(
+                    "f0_hz = {f}: give the bare structure's fundamental as a positive number \
+                     of Hz, or leave the key out to analyse the record blind"
+                )));
+            }
+            if let Some(t) = l.tail_s.filter(|t| !(t.is_finite() && *t >= 0.0)) {
+                return Err(at(format!(
+                    "tail_s = {t}: give a non-negative number of seconds (0: no tail test)"
+                )));
             }
         }
         // The paper's claims are measured on three runs: named before any stage writes.
