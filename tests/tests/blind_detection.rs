@@ -646,3 +646,40 @@ fn a_bad_spec_names_its_file_and_field() {
         "{e}"
     );
 }
+
+#[test]
+fn a_mass_crossing_is_not_read_as_a_merged_pair() {
+    // 200 crossings of bare spans and 200 of spans with a TMD, 2-3 stations, seed 14 (not a
+    // draw anything was tuned on). The mass smears the fundamental over the frequencies it
+    // pulls it to, and the merged-pair test can fit that smear with a structure + TMD. The
+    // fitted pair's two frequencies then take turns in the record, as an identified pair's do
+    // under the drift test. Before the drift test also ran on the fitted pair, 16 of the bare
+    // 200 were called TMDs, 10 of them by the merged-pair test; since, 9 and 3. The TMDs
+    // found went from 50 to 48 of 200 (2 more undecided).
+    let outcomes = bare_spans(14, [0.0, 0.0, 1.0], 200, |_| {});
+    let false_alarms: Vec<_> = outcomes.iter().filter(found).collect();
+    let by_merged_pair = false_alarms
+        .iter()
+        .filter(|o| spoke_for_tmd(&o.evidence, "merged-pair"))
+        .count();
+    eprintln!(
+        "{} of 200 bare crossings called TMDs, {by_merged_pair} by the merged-pair test",
+        false_alarms.len()
+    );
+    assert!(false_alarms.len() <= 11, "{} of 200", false_alarms.len());
+    assert!(
+        by_merged_pair <= 5,
+        "{by_merged_pair} of 200 by the merged-pair test"
+    );
+    let mut spec = development_spec(14);
+    let r = &mut spec.ranges;
+    r.tmd_fraction = 1.0;
+    r.excitation_weights = [0.0, 0.0, 1.0];
+    r.stations = vec![2, 3];
+    let tmds = spec
+        .evaluate(&WorkspaceConfig::default(), 200)
+        .expect("draw");
+    let found_n = tmds.iter().filter(found).count();
+    eprintln!("{found_n} of 200 TMD crossings found");
+    assert!(found_n >= 45, "{found_n} of 200 TMD crossings found");
+}

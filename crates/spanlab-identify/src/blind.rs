@@ -1599,6 +1599,28 @@ fn detect_on_modes(
                 pseudo(poles.f_low_hz, poles.xi_low),
                 pseudo(poles.f_high_hz, poles.xi_high),
             );
+            // A merged pair rings together as an identified one does; the smear of one
+            // mode that a mass on the span pulls down and lets back takes turns at the
+            // fitted pair's two frequencies.
+            if let Some((e, drifts)) = drift_evidence(modal, signals, &lo_m, &hi_m, c) {
+                evidence.push(e);
+                if drifts {
+                    return TmdDecision {
+                        pair_hz: Some((poles.f_low_hz, poles.f_high_hz)),
+                        mac: f.mac,
+                        merged_pair: merged,
+                        ..TmdDecision::undecided(
+                            format!(
+                                "the modes drift: the pair {:.2} / {:.2} Hz fitted about the mode \
+                                 at {centre_hz:.2} Hz takes turns in the record instead of \
+                                 ringing together, as one mode does {DRIFT_REASON}",
+                                poles.f_low_hz, poles.f_high_hz
+                            ),
+                            evidence,
+                        )
+                    };
+                }
+            }
             let beyond = ceiling_llr.is_some_and(|x| x > 0.0);
             let reason = if t > 0.0 {
                 format!(

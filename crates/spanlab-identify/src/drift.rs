@@ -4,7 +4,8 @@
 //! two modes ring together, and the share of the response power between them does not
 //! follow the clock. A mass crossing the span instead pulls one mode down and lets it
 //! back (the frozen frequency falls towards mid-span), and SSI resolves the two ends of
-//! that drift as two modes of one shape: a "pair" that a TMD did not make. In the record
+//! that drift as two modes of one shape: a "pair" that a TMD did not make (or the merged-pair
+//! fit reads the smear as a structure + TMD, whose fitted pair is tested alike). In the record
 //! the two take turns: the lower one rings while the mass is near mid-span, the upper one
 //! near the supports and after the mass has left.
 //!
