@@ -587,8 +587,9 @@ fn tuned_tmds_on_crossings_are_found_by_damping_where_the_spectrum_is_not_fitted
          {hits_off} with the ceilings off); {false_alarms} of 40 bare crossings called TMDs \
          ({bare_unfitted} without a fit; {false_alarms_off} with the ceilings off)"
     );
-    // Measured: 18 found, 5 of them without a fit, 5 with both ceilings off; 3 bare crossings
-    // called TMDs, 1 without a fit, 1 with the ceilings off. Before the set drew its higher
+    // Measured: 18 found, 5 of them without a fit, 5 with both ceilings off; 1 bare crossing
+    // called a TMD, without a fit, none with the ceilings off (3, 1 and 1 before the merged
+    // pair's fitted pair was checked for drift). Before the set drew its higher
     // mode: 6 without a fit, 4 with the ceilings off; bare, none without a fit, 2 with them
     // off. A pair beside the damped mode that takes turns leaves a record undecided; a mass
     // crossing a bare span smears its mode into a damped-looking one: crossings are the

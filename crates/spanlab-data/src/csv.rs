@@ -17,77 +17,138 @@ pub fn read_csv(path: &Path, opts: &ReadOptions) -> Result<Record, DataError> {
     parse_csv(path, &text, opts)
 }
 
-/// The field separator, from the first non-blank line outside its quotes: a comma where it
-/// has one, else a semicolon or a tab (spreadsheets with a decimal comma write `;`; some
-/// loggers tabs), else a comma (a single column).
+/// Where a line ends: `\n`, `\r\n`, or a lone `\r`.
+fn line_ends(text: &str) -> Vec<usize> {
+    let b = text.as_bytes();
+    (0..b.len())
+        .filter(|&i| b[i] == b'\n' || (b[i] == b'\r' && b.get(i + 1) != Some(&b'\n')))
+        .collect()
+}
+
+/// The 1-based line of the record that the reader reports at byte offset `byte`: past the
+/// line ends and blanks it may still count as the record's start (after a `\r`, or blank
+/// lines, the reader's own line count lags).
+fn line_at(text: &str, ends: &[usize], byte: usize) -> usize {
+    let b = text.as_bytes();
+    let mut at = byte.min(b.len());
+    while at < b.len() && b[at].is_ascii_whitespace() {
+        at += 1;
+    }
+    1 + ends.partition_point(|&e| e < at)
+}
+
+/// The field separator: of `;`, tab and `,` (in that order), the first that splits each of
+/// the first ten non-blank lines into one and the same number (at least two) of fields,
+/// quotes respected; else `,` (a single column, or a file whose rows disagree, which the
+/// field count check then names). Spreadsheets with a decimal comma write `;`, some loggers
+/// tabs; a decimal comma in a `;` or tab file does not make it a comma file.
 fn separator(text: &str) -> u8 {
-    let first = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("");
-    let mut quoted = false;
-    let outside: Vec<u8> = first
-        .bytes()
-        .filter(|&b| {
-            quoted ^= b == b'"';
-            !quoted && b != b'"'
-        })
-        .collect();
-    [b',', b';', b'\t']
+    let head = text
+        .split(['\n', '\r'])
+        .filter(|l| !l.trim().is_empty())
+        .take(10)
+        .collect::<Vec<_>>()
+        .join("\n");
+    let splits_evenly = |sep: u8| {
+        let counts: Vec<usize> = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .flexible(true)
+            .delimiter(sep)
+            .from_reader(head.as_bytes())
+            .records()
+            .map(|r| r.map_or(0, |r| r.len()))
+            .collect();
+        counts.first().is_some_and(|&n| n > 1) && counts.windows(2).all(|w| w[0] == w[1])
+    };
+    [b';', b'\t', b',']
         .into_iter()
-        .find(|c| outside.contains(c))
+        .find(|&sep| splits_evenly(sep))
         .unwrap_or(b',')
 }
 
-/// A field's number: with a decimal point, or, where the separator is not a comma, with a
-/// decimal comma (`0,25`, as spreadsheets in many locales write it). None if it is neither.
-fn number(field: &str, separator: u8) -> Option<f64> {
-    field.parse().ok().or_else(|| {
-        (separator != b',' && field.contains(','))
-            .then(|| field.replacen(',', ".", 1).parse().ok())
-            .flatten()
-    })
+/// A field without the blanks and one pair of double quotes around it (`, "0.5"`: the CSV
+/// reader opens a quote only at a field's first byte).
+fn unquote(field: &str) -> &str {
+    let t = field.trim();
+    t.strip_prefix('"')
+        .and_then(|u| u.strip_suffix('"'))
+        .map_or(t, str::trim)
+}
+
+/// At most 40 characters of a field, for a message (an unbalanced quote can make one field
+/// of the rest of the file).
+fn shown(field: &str) -> String {
+    let mut s: String = field.chars().take(40).collect();
+    if s.len() < field.len() {
+        s.push('…');
+    }
+    s
+}
+
+/// A field as a number with the file's decimal mark (`decimal_comma`: `0,25`).
+fn number(field: &str, decimal_comma: bool) -> Option<f64> {
+    if decimal_comma {
+        if field.contains('.') {
+            return None;
+        }
+        field.replacen(',', ".", 1).parse().ok()
+    } else {
+        field.parse().ok()
+    }
 }
 
 /// Parses CSV text (RFC 4180 quoting: `"a,b"` is one field; blanks around fields and blank
-/// lines ignored; a UTF-8 byte-order mark ignored) into a record. Errors name `path`, the
-/// line and the column.
+/// lines ignored; a UTF-8 byte-order mark ignored) into a record. A file separated by `;` or
+/// tabs may write its numbers with a decimal comma: its first row with a decimal mark
+/// decides which, for the whole file. Errors name `path`, the line and the column.
 pub(crate) fn parse_csv(path: &Path, text: &str, opts: &ReadOptions) -> Result<Record, DataError> {
     // A UTF-8 byte-order mark (spreadsheets' "CSV UTF-8") is not part of the first name.
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let sep = separator(text);
-    let mut reader = csv::ReaderBuilder::new()
+    let ends = line_ends(text);
+    let mut rows: Vec<(usize, Vec<String>)> = Vec::new();
+    for r in csv::ReaderBuilder::new()
         .has_headers(false)
         .flexible(true)
-        .trim(csv::Trim::All)
         .delimiter(sep)
-        .from_reader(text.as_bytes());
-    let line_of = |r: &csv::StringRecord| r.position().map_or(0, |p| p.line() as usize);
-    let mut rows = reader
+        .from_reader(text.as_bytes())
         .records()
-        .map(|r| {
-            r.map_err(|e| {
-                let line = e.position().map(|p| p.line() as usize);
-                DataError::at(
-                    path,
-                    line,
-                    None,
-                    format!("not readable as CSV ({e}): fix the row"),
-                )
-            })
-        })
-        .filter(|r| !matches!(r, Ok(rec) if rec.iter().all(str::is_empty)))
-        .peekable();
-    let first = match rows.peek() {
-        None => {
-            return Err(DataError::at(
+    {
+        let r = r.map_err(|e| {
+            let line = e
+                .position()
+                .map(|p| line_at(text, &ends, p.byte() as usize));
+            DataError::at(
                 path,
+                line,
                 None,
-                None,
-                "the file is empty: give a CSV with a header row",
-            ));
+                format!("not readable as CSV ({e}): fix the row"),
+            )
+        })?;
+        let line = r
+            .position()
+            .map_or(0, |p| line_at(text, &ends, p.byte() as usize));
+        let fields: Vec<String> = r.iter().map(|f| unquote(f).to_string()).collect();
+        // A line of blanks only is skipped, as an empty one is; a row of empty fields is not.
+        if fields.len() == 1 && fields[0].is_empty() {
+            continue;
         }
-        Some(Err(_)) => return Err(rows.next().and_then(Result::err).expect("peeked error")),
-        Some(Ok(first)) => first.clone(),
+        rows.push((line, fields));
+    }
+    let mut rows = rows.into_iter().peekable();
+    let Some((header_line, first)) = rows.peek().cloned() else {
+        return Err(DataError::at(
+            path,
+            None,
+            None,
+            "the file is empty: give a CSV with a header row",
+        ));
     };
-    let looks_numeric = first.iter().all(|f| number(f, sep).is_some());
+    let looks_numeric = first.iter().all(|f| {
+        number(f, false)
+            .or_else(|| number(f, sep != b','))
+            .is_some()
+    });
     let names: Vec<String> = match (&opts.columns, looks_numeric) {
         (Some(cols), _) => {
             if !looks_numeric {
@@ -97,19 +158,18 @@ pub(crate) fn parse_csv(path: &Path, text: &str, opts: &ReadOptions) -> Result<R
         }
         (None, false) => {
             rows.next();
-            first.iter().map(str::to_string).collect()
+            first
         }
         (None, true) => {
             return Err(DataError::at(
                 path,
-                Some(line_of(&first)),
+                Some(header_line),
                 None,
                 "the first row holds numbers, not column names: add a header row (e.g. time_s,acc_L1_m_per_s2) \
                  or name the columns with --columns time_s,a0",
             ));
         }
     };
-    let header_line = line_of(&first);
     for (i, c) in names.iter().enumerate() {
         if c.is_empty() {
             return Err(DataError::at(
@@ -128,16 +188,21 @@ pub(crate) fn parse_csv(path: &Path, text: &str, opts: &ReadOptions) -> Result<R
             ));
         }
     }
-    let mut data: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
-    let mut first_line = None;
-    for row in rows {
-        let row = row?;
-        let lineno = line_of(&row);
-        first_line.get_or_insert(lineno);
+    let rows: Vec<(usize, Vec<String>)> = rows.collect();
+    // The file's decimal mark, from its first row that writes one.
+    let decimal_comma = sep != b','
+        && rows
+            .iter()
+            .flat_map(|(_, f)| f.iter())
+            .find(|f| f.contains(['.', ',']))
+            .is_some_and(|f| f.contains(','));
+    let mut data: Vec<Vec<f64>> = vec![Vec::with_capacity(rows.len()); names.len()];
+    let mut lines = Vec::with_capacity(rows.len());
+    for (lineno, row) in &rows {
         if row.len() != names.len() {
             return Err(DataError::at(
                 path,
-                Some(lineno),
+                Some(*lineno),
                 None,
                 format!(
                     "{} fields where there are {} columns: fix the row (is the separator `{}`?)",
@@ -148,31 +213,40 @@ pub(crate) fn parse_csv(path: &Path, text: &str, opts: &ReadOptions) -> Result<R
             ));
         }
         for (j, f) in row.iter().enumerate() {
-            let v = number(f, sep).ok_or_else(|| {
+            let v = number(f, decimal_comma).ok_or_else(|| {
+                let f = shown(f);
                 DataError::at(
                     path,
-                    Some(lineno),
+                    Some(*lineno),
                     Some(&names[j]),
-                    if sep == b',' && f.contains(',') {
-                        format!(
+                    match (sep, decimal_comma) {
+                        (b',', _) if f.contains(',') => format!(
                             "`{f}` is not a number: a decimal comma needs `;` or tabs between \
                              fields; re-export with decimal points or another separator"
-                        )
-                    } else {
-                        format!("`{f}` is not a number: fix or remove the row")
+                        ),
+                        (_, true) if f.contains('.') => format!(
+                            "`{f}` is not a number in this file, whose numbers have a decimal \
+                             comma: write one decimal mark throughout"
+                        ),
+                        (_, false) if f.contains(',') => format!(
+                            "`{f}` is not a number in this file, whose numbers have a decimal \
+                             point: write one decimal mark throughout"
+                        ),
+                        _ => format!("`{f}` is not a number: fix or remove the row"),
                     },
                 )
             })?;
             if !v.is_finite() {
                 return Err(DataError::at(
                     path,
-                    Some(lineno),
+                    Some(*lineno),
                     Some(&names[j]),
                     format!("{v} is not a finite number: remove or interpolate the sample"),
                 ));
             }
             data[j].push(v);
         }
+        lines.push(*lineno);
     }
     let time_col = names.iter().position(|c| c == "time_s");
     finish(
@@ -180,7 +254,7 @@ pub(crate) fn parse_csv(path: &Path, text: &str, opts: &ReadOptions) -> Result<R
         names,
         data,
         time_col,
-        first_line.unwrap_or(header_line + 1),
+        &lines,
         opts.unit.unwrap_or(Unit::MPerS2),
         opts,
     )

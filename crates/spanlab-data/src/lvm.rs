@@ -4,7 +4,8 @@
 //! separated as the header's `Separator` says (`Tab`, LabVIEW's default, or `Comma`), numbers
 //! written with the `Decimal_Separator` (`.` or `,`). The unit comes from `Y_Unit_Label`; the
 //! rate from the whole time span, since both `Delta_X` and the printed time column are
-//! rounded. One data segment is read: a file of several is refused, with the fix.
+//! rounded. One data segment is read: a file of several is refused, with the fix. (Without a
+//! `Separator` line, the column names' separator is taken.)
 
 use std::path::Path;
 
@@ -38,9 +39,13 @@ pub(crate) fn parse_lvm(path: &Path, text: &str, opts: &ReadOptions) -> Result<R
             "an LVM file needs two header blocks, each ending with `***End_of_Header***`: the file is truncated or not LVM",
         ));
     };
-    // `Separator<sep>Tab` or `Separator<sep>Comma` in the file header; Tab when absent.
+    // `Separator<sep>Tab` or `Separator<sep>Comma` in the file header; where the line is
+    // missing (a hand-trimmed header), as the column names are separated.
     let sep = match lines[..ends[0]].iter().find(|l| l.starts_with("Separator")) {
-        None => '\t',
+        None => match lines.get(end + 1) {
+            Some(names) if !names.contains('\t') => ',',
+            _ => '\t',
+        },
         Some(l) => match l["Separator".len()..].trim_end_matches([',', '\t']) {
             "\tTab" => '\t',
             ",Comma" => ',',
@@ -64,8 +69,8 @@ pub(crate) fn parse_lvm(path: &Path, text: &str, opts: &ReadOptions) -> Result<R
             None,
             format!(
                 "{} data segments (each after its own `***End_of_Header***`): spanlab reads one \
-                 record per file; save one segment per file (LabVIEW: `Segment headers` off, or \
-                 one file per acquisition)",
+                 record per file; save one segment per file (LabVIEW's Write To Measurement \
+                 File: one file per acquisition, or Segment Headers: One header only)",
                 ends.len() - 1
             ),
         ));
@@ -157,10 +162,12 @@ pub(crate) fn parse_lvm(path: &Path, text: &str, opts: &ReadOptions) -> Result<R
         })
         .collect();
     let mut data: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
+    let mut rows = Vec::new();
     for (idx, line) in lines.iter().enumerate().skip(header_line + 1) {
         if line.trim().is_empty() {
             continue;
         }
+        rows.push(idx + 1);
         let fields: Vec<&str> = line.split(sep).collect();
         for (slot, &i) in keep.iter().enumerate() {
             let raw = fields.get(i).map(|f| f.trim()).unwrap_or("");
@@ -189,5 +196,5 @@ pub(crate) fn parse_lvm(path: &Path, text: &str, opts: &ReadOptions) -> Result<R
         }
     }
     let time_col = names.iter().position(|c| c == "time_s");
-    finish(path, names, data, time_col, header_line + 2, unit, opts)
+    finish(path, names, data, time_col, &rows, unit, opts)
 }

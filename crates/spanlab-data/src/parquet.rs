@@ -137,12 +137,14 @@ pub(crate) fn read_record_parquet(path: &Path, opts: &ReadOptions) -> Result<Rec
         data.push(v);
     }
     let time_col = names.iter().position(|c| c == "time_s");
+    // A Parquet file has rows, not lines: row k is reported as "line" k + 1.
+    let rows: Vec<usize> = (1..=data.first().map_or(0, Vec::len)).collect();
     let mut record = crate::record::finish(
         path,
         names,
         data,
         time_col,
-        1,
+        &rows,
         opts.unit.unwrap_or(spanlab_model::Unit::MPerS2),
         opts,
     )?;

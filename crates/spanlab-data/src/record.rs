@@ -111,12 +111,12 @@ pub struct ReadOptions {
 /// (the footbridge files: 0.4 % and 0.5 %), far below a dropped sample (100 %).
 pub(crate) const MAX_JITTER: f64 = 0.02;
 
-/// Checks a time column (1-based file line of its first sample in `first_line`) and returns
+/// Checks a time column (`lines[k]`: the 1-based file line, or row, of sample k) and returns
 /// the rate, the time base and, when resampling, the channels moved onto a uniform grid.
 pub(crate) fn time_base(
     path: &Path,
     t: &[f64],
-    first_line: usize,
+    lines: &[usize],
     resample: bool,
     channels: &mut [Vec<f64>],
 ) -> Result<(f64, TimeBase), DataError> {
@@ -136,7 +136,7 @@ pub(crate) fn time_base(
         if step <= 0.0 {
             return Err(DataError::at(
                 path,
-                Some(first_line + k),
+                lines.get(k).copied(),
                 Some("time_s"),
                 format!(
                     "time goes backwards or repeats ({} after {}): sort or de-duplicate the rows",
@@ -161,7 +161,7 @@ pub(crate) fn time_base(
     if let Some(k) = (1..n).find(|&k| t[k] - t[k - 1] > 5.0 * median) {
         return Err(DataError::at(
             path,
-            Some(first_line + k),
+            lines.get(k).copied(),
             Some("time_s"),
             format!(
                 "a gap of {:.6} s (from {} to {}) against the median step {median:.6} s: split \
@@ -176,7 +176,7 @@ pub(crate) fn time_base(
         let k = worst.1;
         return Err(DataError::at(
             path,
-            Some(first_line + k),
+            lines.get(k).copied(),
             Some("time_s"),
             format!(
                 "uneven time step {:.6} s against the mean {dt:.6} s ({:.1} % off; {:.1} % is tolerated): \
@@ -222,7 +222,7 @@ pub(crate) fn finish(
     names: Vec<String>,
     mut data: Vec<Vec<f64>>,
     time_col: Option<usize>,
-    first_line: usize,
+    lines: &[usize],
     unit: Unit,
     opts: &ReadOptions,
 ) -> Result<Record, DataError> {
@@ -240,7 +240,7 @@ pub(crate) fn finish(
             let t = data.remove(tc);
             let mut names = names.clone();
             names.remove(tc);
-            let r = time_base(path, &t, first_line, opts.resample, &mut data)?;
+            let r = time_base(path, &t, lines, opts.resample, &mut data)?;
             if let Some(fs) = given
                 && (!fs.is_finite() || (fs / r.0 - 1.0).abs() > 0.01)
             {

@@ -216,6 +216,19 @@ fn tab_separated_lvm_with_decimal_commas_reads_as_the_comma_one() {
         assert_eq!(r.channels[1].samples, c.channels[1].samples, "{name}");
         assert_eq!(r.fs_hz, c.fs_hz, "{name}");
     }
+    // Without a `Separator` line, the column names' separator is taken.
+    for (name, header, sep) in [
+        ("nosep-c.lvm", LVM.replace("Separator,Comma\n", ""), ','),
+        (
+            "nosep-t.lvm",
+            tab_header.replace("Separator\tTab\nDecimal_Separator\t,\n", ""),
+            '\t',
+        ),
+    ] {
+        let p = write(name, format!("{header}{}", rows(sep, '.')).as_bytes());
+        let r = read_record(&p, &ReadOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(r.channels[1].samples, c.channels[1].samples, "{name}");
+    }
     // A third `***End_of_Header***` starts a second segment: refused, with the fix.
     let two = format!(
         "{LVM}{}Channels,2,,\n***End_of_Header***,,,\nX_Value,Acceleration_0,Acceleration_1,Comment\n{}",
@@ -302,6 +315,75 @@ fn quoted_fields_semicolons_and_decimal_commas_read_as_spreadsheets_write_them()
         &ReadOptions::default(),
     );
     assert!(e.contains("`0,5`") && e.contains("decimal comma"), "{e}");
+}
+
+#[test]
+fn errors_name_the_line_whatever_the_line_ends_and_blank_lines() {
+    // The bad sample is on file line 6 in each: after a header, two rows, a blank line (or a
+    // line of blanks) and a row.
+    for (name, body) in [
+        ("lf.csv", "time_s,a\n0,1\n0.01,2\n\n0.02,3\nx,4\n"),
+        (
+            "crlf.csv",
+            "time_s,a\r\n0,1\r\n0.01,2\r\n\r\n0.02,3\r\nx,4\r\n",
+        ),
+        ("cr.csv", "time_s,a\r0,1\r0.01,2\r  \r0.02,3\rx,4\r"),
+        ("blanks.csv", "time_s,a\n0,1\n0.01,2\n   \n0.02,3\nx,4\n"),
+    ] {
+        let e = err(name, body, &ReadOptions::default());
+        assert!(e.contains("line 6") && e.contains("`x`"), "{name}: {e}");
+    }
+    // The time column's checks name the row's own line past a blank one (here the repeat).
+    let e = err(
+        "repeat.csv",
+        "time_s,a\r\n0,1\r\n\r\n0.01,2\r\n0.01,3\r\n0.03,4\r\n",
+        &ReadOptions::default(),
+    );
+    assert!(e.contains("line 5") && e.contains("repeats"), "{e}");
+    // A row of empty fields is a row, refused, not skipped.
+    let e = err(
+        "empty.csv",
+        "time_s,a\n0,1\n,\n0.02,3\n",
+        &ReadOptions::default(),
+    );
+    assert!(e.contains("line 3"), "{e}");
+}
+
+#[test]
+fn headerless_and_spaced_spreadsheet_files_read() {
+    // A blank before a quoted field (`, "0.5"`) still unquotes it.
+    let rows: String = (0..200)
+        .map(|k| format!("\"{}\", \"{}\"\n", k as f64 / 100.0, (k % 4) as f64 * 0.5))
+        .collect();
+    let p = write(
+        "spaced.csv",
+        format!("time_s, \"acc_L1_m_per_s2\"\n{rows}").as_bytes(),
+    );
+    let r = read_record(&p, &ReadOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(r.channels[0].name, "L1");
+    assert_eq!(r.channels[0].samples[3], 1.5);
+    // No header, `;` between fields and decimal commas: the separator is still `;`.
+    let rows: String = (0..200)
+        .map(|k| format!("{};{}\n", k as f64 / 100.0, (k % 4) as f64 * 0.5).replace('.', ","))
+        .collect();
+    let p = write("nohead-semi.csv", rows.as_bytes());
+    let opts = ReadOptions {
+        columns: Some(vec!["time_s".into(), "a0".into()]),
+        ..ReadOptions::default()
+    };
+    let r = read_record(&p, &opts).unwrap_or_else(|e| panic!("{e}"));
+    assert!((r.fs_hz - 100.0).abs() < 1e-9);
+    assert_eq!(r.channels[0].samples[3], 1.5);
+    // One decimal mark per file: a point among decimal commas is named.
+    let e = err(
+        "mixed.csv",
+        "time_s;a\n0;0,5\n0,01;0.25\n0,02;1\n",
+        &ReadOptions::default(),
+    );
+    assert!(
+        e.contains("line 3") && e.contains("one decimal mark"),
+        "{e}"
+    );
 }
 
 /// Random bytes and mutated valid files (truncated, wrong separators, huge numbers, duplicate

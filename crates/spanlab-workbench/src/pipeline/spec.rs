@@ -428,7 +428,7 @@ pub fn read(path: &Path) -> Result<Pipeline> {
             if let Some(f) = l.f0_hz.filter(|f| !(f.is_finite() && *f > 0.0)) {
                 return Err(at(format!(
                     "f0_hz = {f}: give the bare structure's fundamental as a positive number \
-                     of Hz, or leave the key out to analyse the record blind"
+                     of Hz, or leave the key out for identify.f0_hz (\"auto\": blind)"
                 )));
             }
             if let Some(t) = l.tail_s.filter(|t| !(t.is_finite() && *t >= 0.0)) {
