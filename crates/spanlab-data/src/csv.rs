@@ -106,43 +106,43 @@ pub(crate) fn parse_csv(path: &Path, text: &str, opts: &ReadOptions) -> Result<R
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let sep = separator(text);
     let ends = line_ends(text);
-    let mut rows: Vec<(usize, Vec<String>)> = Vec::new();
-    for r in csv::ReaderBuilder::new()
+    let mut reader = csv::ReaderBuilder::new()
         .has_headers(false)
         .flexible(true)
         .delimiter(sep)
-        .from_reader(text.as_bytes())
+        .from_reader(text.as_bytes());
+    // The rows one by one, each with its line; a line of blanks only is skipped, as an
+    // empty one is (a row of empty fields is not).
+    let mut rows = reader
         .records()
-    {
-        let r = r.map_err(|e| {
-            let line = e
-                .position()
-                .map(|p| line_at(text, &ends, p.byte() as usize));
-            DataError::at(
+        .map(|r| {
+            let at = |byte: u64| line_at(text, &ends, byte as usize);
+            match r {
+                Ok(r) => Ok((r.position().map_or(0, |p| at(p.byte())), r)),
+                Err(e) => Err(DataError::at(
+                    path,
+                    e.position().map(|p| at(p.byte())),
+                    None,
+                    format!("not readable as CSV ({e}): fix the row"),
+                )),
+            }
+        })
+        .filter(|r| !matches!(r, Ok((_, rec)) if rec.len() == 1 && rec[0].trim().is_empty()))
+        .peekable();
+    let (header_line, first) = match rows.peek() {
+        None => {
+            return Err(DataError::at(
                 path,
-                line,
                 None,
-                format!("not readable as CSV ({e}): fix the row"),
-            )
-        })?;
-        let line = r
-            .position()
-            .map_or(0, |p| line_at(text, &ends, p.byte() as usize));
-        let fields: Vec<String> = r.iter().map(|f| unquote(f).to_string()).collect();
-        // A line of blanks only is skipped, as an empty one is; a row of empty fields is not.
-        if fields.len() == 1 && fields[0].is_empty() {
-            continue;
+                None,
+                "the file is empty: give a CSV with a header row",
+            ));
         }
-        rows.push((line, fields));
-    }
-    let mut rows = rows.into_iter().peekable();
-    let Some((header_line, first)) = rows.peek().cloned() else {
-        return Err(DataError::at(
-            path,
-            None,
-            None,
-            "the file is empty: give a CSV with a header row",
-        ));
+        Some(Err(_)) => return Err(rows.next().and_then(Result::err).expect("peeked error")),
+        Some(Ok((line, r))) => (
+            *line,
+            r.iter().map(|f| unquote(f).to_string()).collect::<Vec<_>>(),
+        ),
     };
     let looks_numeric = first.iter().all(|f| {
         number(f, false)
@@ -188,21 +188,17 @@ pub(crate) fn parse_csv(path: &Path, text: &str, opts: &ReadOptions) -> Result<R
             ));
         }
     }
-    let rows: Vec<(usize, Vec<String>)> = rows.collect();
-    // The file's decimal mark, from its first row that writes one.
-    let decimal_comma = sep != b','
-        && rows
-            .iter()
-            .flat_map(|(_, f)| f.iter())
-            .find(|f| f.contains(['.', ',']))
-            .is_some_and(|f| f.contains(','));
-    let mut data: Vec<Vec<f64>> = vec![Vec::with_capacity(rows.len()); names.len()];
-    let mut lines = Vec::with_capacity(rows.len());
-    for (lineno, row) in &rows {
+    // The file's decimal mark, from its first row that writes one (the rows before it hold
+    // whole numbers, read alike either way).
+    let mut decimal_comma: Option<bool> = (sep == b',').then_some(false);
+    let mut data: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
+    let mut lines = Vec::new();
+    for row in rows {
+        let (lineno, row) = row?;
         if row.len() != names.len() {
             return Err(DataError::at(
                 path,
-                Some(*lineno),
+                Some(lineno),
                 None,
                 format!(
                     "{} fields where there are {} columns: fix the row (is the separator `{}`?)",
@@ -212,14 +208,22 @@ pub(crate) fn parse_csv(path: &Path, text: &str, opts: &ReadOptions) -> Result<R
                 ),
             ));
         }
-        for (j, f) in row.iter().enumerate() {
-            let v = number(f, decimal_comma).ok_or_else(|| {
+        if decimal_comma.is_none() {
+            decimal_comma = row
+                .iter()
+                .find(|f| f.contains(['.', ',']))
+                .map(|f| f.contains(','));
+        }
+        let comma = decimal_comma.unwrap_or(false);
+        for (j, raw) in row.iter().enumerate() {
+            let f = unquote(raw);
+            let v = number(f, comma).ok_or_else(|| {
                 let f = shown(f);
                 DataError::at(
                     path,
-                    Some(*lineno),
+                    Some(lineno),
                     Some(&names[j]),
-                    match (sep, decimal_comma) {
+                    match (sep, comma) {
                         (b',', _) if f.contains(',') => format!(
                             "`{f}` is not a number: a decimal comma needs `;` or tabs between \
                              fields; re-export with decimal points or another separator"
@@ -239,14 +243,14 @@ pub(crate) fn parse_csv(path: &Path, text: &str, opts: &ReadOptions) -> Result<R
             if !v.is_finite() {
                 return Err(DataError::at(
                     path,
-                    Some(*lineno),
+                    Some(lineno),
                     Some(&names[j]),
                     format!("{v} is not a finite number: remove or interpolate the sample"),
                 ));
             }
             data[j].push(v);
         }
-        lines.push(*lineno);
+        lines.push(lineno);
     }
     let time_col = names.iter().position(|c| c == "time_s");
     finish(
