@@ -1168,20 +1168,37 @@ fn drift_smear(
         return None;
     }
     evidence.push(e);
-    let (lo_hz, hi_hz) = (lo_m.frequency_hz, hi_m.frequency_hz);
-    Some(TmdDecision {
-        pair_hz: Some((lo_hz, hi_hz)),
+    Some(drifting_pair(
+        (lo_m.frequency_hz, hi_m.frequency_hz),
+        "",
+        &format!(
+            "; the mode at {:.2} Hz, damped at {:.1} %, may be its smear",
+            lone.frequency_hz,
+            100.0 * lone.damping_ratio.unwrap_or(0.0)
+        ),
+        evidence.clone(),
+    ))
+}
+
+/// The undecided decision on a pair (`pair_hz`; `origin` says where it came from, `tail`
+/// ends the reason) whose two modes take turns in the record: one mode that drifted.
+fn drifting_pair(
+    pair_hz: (f64, f64),
+    origin: &str,
+    tail: &str,
+    evidence: Vec<Evidence>,
+) -> TmdDecision {
+    TmdDecision {
+        pair_hz: Some(pair_hz),
         ..TmdDecision::undecided(
             format!(
-                "the modes drift: the pair {lo_hz:.2} / {hi_hz:.2} Hz takes turns in the record \
-                 instead of ringing together, as one mode does {DRIFT_REASON}; the mode at \
-                 {:.2} Hz, damped at {:.1} %, may be its smear",
-                lone.frequency_hz,
-                100.0 * lone.damping_ratio.unwrap_or(0.0)
+                "the modes drift: the pair {:.2} / {:.2} Hz{origin} takes turns in the record \
+                 instead of ringing together, as one mode does {DRIFT_REASON}{tail}",
+                pair_hz.0, pair_hz.1
             ),
-            evidence.clone(),
+            evidence,
         )
-    })
+    }
 }
 
 /// The `drift` test of a pair (see [`crate::drift`]) on a record read as ambient or as a
@@ -1606,16 +1623,12 @@ fn detect_on_modes(
                 evidence.push(e);
                 if drifts {
                     return TmdDecision {
-                        pair_hz: Some((poles.f_low_hz, poles.f_high_hz)),
                         mac: f.mac,
                         merged_pair: merged,
-                        ..TmdDecision::undecided(
-                            format!(
-                                "the modes drift: the pair {:.2} / {:.2} Hz fitted about the mode \
-                                 at {centre_hz:.2} Hz takes turns in the record instead of \
-                                 ringing together, as one mode does {DRIFT_REASON}",
-                                poles.f_low_hz, poles.f_high_hz
-                            ),
+                        ..drifting_pair(
+                            (poles.f_low_hz, poles.f_high_hz),
+                            &format!(" fitted about the mode at {centre_hz:.2} Hz"),
+                            "",
                             evidence,
                         )
                     };
@@ -1709,17 +1722,9 @@ fn detect_on_modes(
         evidence.push(e);
         if drifts {
             return TmdDecision {
-                pair_hz,
                 mac: b.mac,
                 merged_pair: merged,
-                ..TmdDecision::undecided(
-                    format!(
-                        "the modes drift: the pair {:.2} / {:.2} Hz takes turns in the record \
-                         instead of ringing together, as one mode does {DRIFT_REASON}",
-                        lo_m.frequency_hz, hi_m.frequency_hz
-                    ),
-                    evidence,
-                )
+                ..drifting_pair((lo_m.frequency_hz, hi_m.frequency_hz), "", "", evidence)
             };
         }
     }

@@ -283,23 +283,8 @@ fn decays_steadily(rms: &[f64]) -> bool {
     if n < 4 || !rms.iter().all(|v| v.is_finite() && *v > 0.0) {
         return false;
     }
-    let t_mean = (n - 1) as f64 / 2.0;
-    let y: Vec<f64> = rms.iter().map(|v| v.ln()).collect();
-    let y_mean = y.iter().sum::<f64>() / n as f64;
-    let (mut sty, mut stt, mut syy) = (0.0, 0.0, 0.0);
-    for (k, v) in y.iter().enumerate() {
-        let (dt, dy) = (k as f64 - t_mean, v - y_mean);
-        sty += dt * dy;
-        stt += dt * dt;
-        syy += dy * dy;
-    }
-    let slope = sty / stt;
-    let r2 = if syy > 0.0 {
-        sty * sty / (stt * syy)
-    } else {
-        0.0
-    };
-    slope * (n - 1) as f64 <= -std::f64::consts::LN_2 && r2 >= DECAY_MIN_R2
+    let fit = spanlab_signal::line_fit(rms.iter().enumerate().map(|(k, v)| (k as f64, v.ln())));
+    fit.slope * (n - 1) as f64 <= -std::f64::consts::LN_2 && fit.r_squared >= DECAY_MIN_R2
 }
 
 /// Share of ln RMS's variance a free decay's straight-line fall explains (see

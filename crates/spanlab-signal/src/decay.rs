@@ -158,20 +158,14 @@ pub fn free_decay_damping(
         return Ok(None);
     }
     let fs_env = fs_hz / dec as f64;
-    let (mut st, mut sy, mut stt, mut sty, mut syy) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    let m = (b - a) as f64;
-    for (k, e) in env.iter().enumerate().take(b).skip(a) {
-        let t = k as f64 / fs_env;
-        let y = e.ln();
-        st += t;
-        sy += y;
-        stt += t * t;
-        sty += t * y;
-        syy += y * y;
-    }
-    let slope = (m * sty - st * sy) / (m * stt - st * st);
-    let r2 = (m * sty - st * sy).powi(2) / ((m * stt - st * st) * (m * syy - sy * sy));
-    let sigma = -slope;
+    let fit = line_fit(
+        env.iter()
+            .enumerate()
+            .take(b)
+            .skip(a)
+            .map(|(k, e)| (k as f64 / fs_env, e.ln())),
+    );
+    let (sigma, r2) = (-fit.slope, fit.r_squared);
     Ok(Some(Decay {
         damping_ratio: sigma / (2.0 * std::f64::consts::PI * freq_hz),
         decay_rate_per_s: sigma,
@@ -179,4 +173,31 @@ pub fn free_decay_damping(
         fit_end_s: b as f64 / fs_env,
         r_squared: r2,
     }))
+}
+
+/// A straight line fitted by least squares to points (t, y).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LineFit {
+    /// dy/dt.
+    pub slope: f64,
+    /// The share of y's variance the line explains (NaN where y or t does not vary).
+    pub r_squared: f64,
+}
+
+/// The least-squares line through `points` (t, y): a decay's ln envelope or ln RMS against
+/// time, whose slope is minus its decay rate.
+pub fn line_fit(points: impl IntoIterator<Item = (f64, f64)>) -> LineFit {
+    let (mut m, mut st, mut sy, mut stt, mut sty, mut syy) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    for (t, y) in points {
+        m += 1.0;
+        st += t;
+        sy += y;
+        stt += t * t;
+        sty += t * y;
+        syy += y * y;
+    }
+    LineFit {
+        slope: (m * sty - st * sy) / (m * stt - st * st),
+        r_squared: (m * sty - st * sy).powi(2) / ((m * stt - st * st) * (m * syy - sy * sy)),
+    }
 }

@@ -25,7 +25,7 @@ pub mod stft;
 pub mod window;
 
 pub use cross::{CrossSpectra, cross_spectral_matrix, cross_spectral_matrix_thinned};
-pub use decay::{Decay, free_decay_damping, lowest_peak_hz};
+pub use decay::{Decay, LineFit, free_decay_damping, line_fit, lowest_peak_hz};
 pub use error::SignalError;
 pub use peaks::{Peak, PeakOptions, find_peaks};
 pub use ridges::{Ridge, RidgeOptions, track_ridges};
