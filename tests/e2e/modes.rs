@@ -213,6 +213,24 @@ fn identified_modes_become_a_modal_structure() {
     for (g, (f0, _, _, _)) in f.iter().zip(MODES) {
         assert!((g / f0 - 1.0).abs() < 0.005, "{g} vs {f0}");
     }
+    // A configuration file's `modes_from` names a file beside it, from any working folder.
+    std::fs::create_dir_all(dir.join("bridge")).expect("mkdir");
+    std::fs::rename(dir.join("modes.json"), dir.join("bridge/modes.json")).expect("move");
+    std::fs::write(
+        dir.join("bridge/span.toml"),
+        "[structure]\nmodes_from = \"modes.json\"\nmodal_masses_kg = [40.0, 25.0]\n\
+         [moving_mass]\nmass_kg = 0\n[time]\ndt_s = 0.005\n",
+    )
+    .expect("write");
+    let o = spanlab(&["--config", "bridge/span.toml", "eigen", "--json"], &dir);
+    ok(&o);
+    let v: Value = serde_json::from_slice(&o.stdout).expect("json");
+    assert_eq!(
+        v["without_tmd"]["frequencies_hz"],
+        serde_json::json!(f),
+        "{v}"
+    );
+    std::fs::rename(dir.join("bridge/modes.json"), dir.join("modes.json")).expect("move");
     // Without the masses the import says what is missing.
     let o = spanlab(
         &[

@@ -188,7 +188,8 @@ pub struct RecordingArgs {
     /// Stream the recording live to a running viewer [default URL:
     /// rerun+http://127.0.0.1:9876/proxy].
     #[arg(long, value_name = "URL", num_args = 0..=1,
-          default_missing_value = "rerun+http://127.0.0.1:9876/proxy")]
+          default_missing_value = "rerun+http://127.0.0.1:9876/proxy",
+          value_parser = spanlab_workbench::recording::viewer_url)]
     pub connect: Option<String>,
     /// Start a viewer (`rerun` on PATH) and stream the recording to it.
     #[arg(long)]
@@ -240,7 +241,7 @@ pub struct SimulateArgs {
 #[derive(Debug, Args)]
 pub struct EigenArgs {
     /// Hold the moving mass at this position (m from the entry support); default: no mass.
-    #[arg(long, value_name = "X")]
+    #[arg(long, value_name = "X", allow_negative_numbers = true)]
     pub mass_at_m: Option<f64>,
 }
 
@@ -326,7 +327,7 @@ pub struct SweepArgs {
     /// Sweep specification (TOML: n, seed, ranges, or a [grid]); flags override it.
     #[arg(long, value_name = "FILE")]
     pub spec: Option<PathBuf>,
-    /// Number of random cases.
+    /// Number of random cases (not with a spec's [grid], which fixes its cases).
     #[arg(long)]
     pub n: Option<usize>,
     /// Seed of the draws and the sensor noise.

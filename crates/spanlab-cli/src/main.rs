@@ -6,6 +6,7 @@ mod args;
 mod print;
 
 use clap::Parser;
+use spanlab_workbench::error::Context;
 use spanlab_workbench::{Log, Source, Verbosity, WorkspaceConfig, load_config};
 
 use args::{Cli, Command};
@@ -49,7 +50,11 @@ fn dispatch(
     use spanlab_workbench::{analyze, dataset, pipeline, reports, sweep};
     match command {
         Command::Simulate(a) => print::simulate(cfg, a, json, log),
-        Command::Eigen(a) => print::eigen(&reports::eigen(cfg, a.mass_at_m)?, json),
+        Command::Eigen(a) => print::eigen(
+            &reports::eigen(cfg, a.mass_at_m)
+                .with_context(|| format!("--mass-at-m {}", a.mass_at_m.unwrap_or_default()))?,
+            json,
+        ),
         Command::Design => print::design(&reports::design(cfg)?, json),
         Command::Analyze(a) => {
             let report = analyze::analyze(cfg, &a.request(), log)?;
@@ -78,7 +83,15 @@ fn dispatch(
         }
         Command::Dataset(a) => {
             let args::DatasetName::PaperReference = a.name;
-            dataset::paper_reference(cfg, &a.out, log).map(|_| ())
+            let manifest = dataset::paper_reference(cfg, &a.out, log)?;
+            if json {
+                print::json(&serde_json::json!({
+                    "out": a.out,
+                    "manifest": a.out.join("manifest.toml"),
+                    "dataset": manifest,
+                }))?;
+            }
+            Ok(())
         }
         Command::Run(a) => {
             let req = pipeline::PipelineRequest {
@@ -111,6 +124,7 @@ fn dispatch(
             print::monitor(&rows, json)
         }
         Command::Validate(a) => {
+            spanlab_io::check_outputs(&[("--out", a.out.as_deref())], &[])?;
             let spinner = log.spinner("running the closed-form checks");
             let checks = reports::validate();
             spinner.finish_and_clear();

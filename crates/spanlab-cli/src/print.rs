@@ -461,6 +461,15 @@ pub fn features(cfg: &WorkspaceConfig, a: &FeaturesArgs, as_json: bool, log: Log
             spanlab_workbench::features::check_table_path(p, flag)?;
         }
     }
+    if let Some(w) = a
+        .window_s
+        .filter(|w| !(w.is_finite() && *w >= spanlab_identify::MIN_FEATURE_WINDOW_S))
+    {
+        spanlab_workbench::bail!(
+            "--window-s {w}: give a window of at least {} s (the split features need it)",
+            spanlab_identify::MIN_FEATURE_WINDOW_S
+        );
+    }
     let runs = feature_runs(cfg, &load, ident, a.record_out.is_some(), log)?;
     // Again with the records a manifest listed, now that they are known.
     spanlab_workbench::load::check_outputs(&outputs, &load, runs.iter().map(|r| &r.record))?;

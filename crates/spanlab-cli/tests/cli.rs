@@ -458,13 +458,16 @@ fn analyze_reads_lvm_and_headerless_csv() {
 fn dataset_features_and_sweep_commands_write_their_tables() {
     let dir = scratch("ds");
     let d = dir.to_str().expect("utf8");
-    assert!(
-        spanlab(&["dataset", "paper-reference", "--out", d, "-q"])
-            .status
-            .success()
-    );
+    let v = json(&["dataset", "paper-reference", "--out", d, "--json", "-q"]);
     let manifest = dir.join("manifest.toml");
     assert!(manifest.is_file());
+    // The JSON lists the files written, each one there, with the paper's ten cases.
+    let written = v["dataset"]["records"].as_array().expect("records");
+    assert_eq!(written.len(), 10, "{v}");
+    for r in written {
+        assert!(dir.join(r["file"].as_str().expect("file")).is_file(), "{r}");
+    }
+    assert_eq!(v["manifest"].as_str(), manifest.to_str(), "{v}");
     let out = scratch("ds-features.csv");
     let rec_out = scratch("ds-record-features.csv");
     let v = json(&[
@@ -511,6 +514,20 @@ fn dataset_features_and_sweep_commands_write_their_tables() {
             "-q",
         ]);
         assert_eq!(v["scenarios"], 3);
+        // The records' blind decisions against their labels, as the README says.
+        let d = &v["detection"];
+        let counts: Vec<u64> = [
+            "true_positive",
+            "false_positive",
+            "false_negative",
+            "true_negative",
+        ]
+        .iter()
+        .map(|k| d[*k].as_u64().unwrap_or(99))
+        .collect();
+        assert_eq!(counts.iter().sum::<u64>(), 3, "{v}");
+        let right = (counts[0] + counts[3]) as f64 / 3.0;
+        assert_eq!(d["accuracy"].as_f64(), Some(right), "{v}");
     }
     for shard in 0..2 {
         for table in ["features", "record_features"] {
@@ -659,6 +676,15 @@ fn specs_manifests_and_records_with_impossible_values_name_the_file_and_the_fiel
         fails_naming(&["sweep", "--spec", &spec, "--out", o], &w);
     }
     fails_naming(&["sweep", "--out", o, "--n", "0"], &["--n 0"]);
+    // A grid fixes its cases: --n beside it is refused, not ignored.
+    let grid = put(
+        "grid-spec.toml",
+        "[grid]\nmass_kg = [27.0]\nspeed_m_per_s = [0.33]\ntmd_present = [true]\n",
+    );
+    fails_naming(
+        &["sweep", "--spec", &grid, "--out", o, "--n", "5"],
+        &["--n 5", "[grid]", "drop --n"],
+    );
     assert!(!out.exists());
     // A field spec's free-vibration and level ranges, its damping in fractions.
     let field = std::fs::read_to_string(
@@ -682,6 +708,8 @@ fn specs_manifests_and_records_with_impossible_values_name_the_file_and_the_fiel
         ("crossing_tail_s", "[3.0, -1.0]"),
         ("snr_db", "[40.0, 20.0]"),
         ("structural_damping", "[0.002, 2.0]"),
+        ("ambient_s", "[0.5, 1.0]"),
+        ("hammer_s", "[1.0, 1.5]"),
     ] {
         let spec = put("field-spec.toml", &edit(key, value));
         fails_naming(
@@ -707,7 +735,34 @@ fn specs_manifests_and_records_with_impossible_values_name_the_file_and_the_fiel
     );
     fails_naming(
         &["monitor", &m, "--out", &put("m.csv", "")],
-        &["records.0.labels.time_s"],
+        &["records[0].labels.time_s"],
+    );
+    // Some records timed and some not: refused, not the untimed ones put at their index.
+    put("ok2.csv", &format!("time_s,acc_L1_m_per_s2\n{body}"));
+    let m = put(
+        "part-timed.toml",
+        "name = \"x\"\n[[records]]\nfile = \"ok.csv\"\nlabels = { time_s = 3600.0 }\n[[records]]\nfile = \"ok2.csv\"\n",
+    );
+    fails_naming(
+        &["monitor", &m, "--out", &put("pm.csv", "")],
+        &["ok.csv has labels.time_s", "ok2.csv has none"],
+    );
+    // A label of the wrong type names its key; a manifest listing a manifest says so.
+    let m = put(
+        "typed.toml",
+        "name = \"x\"\n[[records]]\nfile = \"ok.csv\"\n[[records]]\nfile = \"ok.csv\"\nlabels = { tmd_present = \"yes\" }\n",
+    );
+    fails_naming(
+        &["analyze", &m],
+        &["typed.toml", "records[1].labels.tmd_present", "boolean"],
+    );
+    let m = put(
+        "nested.toml",
+        "name = \"x\"\n[[records]]\nfile = \"typed.toml\"\n",
+    );
+    fails_naming(
+        &["analyze", &m],
+        &["nested.toml", "records[0].file", "not manifests"],
     );
     // A rate that contradicts the time column; picks outside the band; a dead record.
     fails_naming(
@@ -963,6 +1018,23 @@ fn outputs_never_replace_the_configuration_or_the_pipeline() {
         fails_naming(&["run", bad.to_str().expect("utf8"), "--out", o], &[says]);
     }
     assert!(!dir.join("escaped.json").exists());
+    // A simulate stage's `set` and a features stage's format, named before stage 1 runs.
+    let analyze = "[[stage]]\nkind = \"analyze\"\n";
+    for (stage, says) in [
+        (
+            "[[stage]]\nkind = \"simulate\"\nid = \"b\"\nset = [\"beam.length_m=-1\"]\n",
+            &["stage 2 (simulate `b`)", "beam.length_m"][..],
+        ),
+        (
+            "[[stage]]\nkind = \"features\"\nfile = \"f.txt\"\n",
+            &["stage 2 (features)", "FILE.parquet or FILE.csv"],
+        ),
+    ] {
+        let bad = dir.join("bad.toml");
+        std::fs::write(&bad, body.replace(analyze, &format!("{stage}{analyze}")))
+            .expect("pipeline");
+        fails_naming(&["run", bad.to_str().expect("utf8"), "--out", o], says);
+    }
 }
 
 /// Checked before the work: a feature table's format, a simulated record's format; a moving
@@ -992,6 +1064,21 @@ fn formats_masses_and_names_are_checked_before_the_work() {
         !out.exists(),
         "--out was written before --record-out was checked"
     );
+    // An extension in capitals names the same format, written and read back.
+    let caps = scratch("FMT-F.CSV");
+    succeeds(&[
+        "features",
+        rec.to_str().expect("utf8"),
+        "--out",
+        caps.to_str().expect("utf8"),
+        "-q",
+    ]);
+    let text = std::fs::read_to_string(&caps).expect("a CSV table");
+    assert!(
+        text.starts_with("record,"),
+        "{}",
+        &text[..text.len().min(80)]
+    );
     fails_naming(
         &[
             "simulate",
@@ -1003,6 +1090,17 @@ fn formats_masses_and_names_are_checked_before_the_work() {
     fails_naming(
         &["simulate", "--set", "moving_mass.mass_kg=1e15"],
         &["moving_mass.mass_kg", "10 times the beam's mass"],
+    );
+    // A huge value is printed as the user wrote it, not in 301 digits.
+    let e = fails_naming(
+        &["simulate", "--set", "moving_mass.mass_kg=1e300"],
+        &["moving_mass.mass_kg", "1e300"],
+    );
+    assert!(!e.contains("0000000000"), "{e}");
+    // A crawl of a crossing (weeks at 1 µm/s) is the speed's fault, not the step's.
+    fails_naming(
+        &["simulate", "--set", "moving_mass.speed_m_per_s=1e-6"],
+        &["`moving_mass.speed_m_per_s`", "over 5e7 samples"],
     );
     fails_naming(
         &[
@@ -1086,4 +1184,43 @@ fn a_time_column_in_milliseconds_and_an_lvm_byte_order_mark() {
     std::fs::write(&p, format!("{lvm}{rows}")).expect("write");
     let v = json(&["analyze", p.to_str().expect("utf8"), "--json", "-q"]);
     assert_eq!(v["records"][0]["channels"][0]["name"], "Acceleration_0");
+}
+
+/// Flags with values that cannot work are named before the work: a viewer URL of the wrong
+/// form (a usage error, status 2), a feature window under 4 s, a mass off the span (a
+/// negative number taken as the value, not as a flag).
+#[test]
+fn flag_values_that_cannot_work_are_named_with_the_flag() {
+    let rec = scratch("flags-rec.csv");
+    let body: String = (0..2000)
+        .map(|k| format!("{},{}\n", k as f64 / 100.0, (k as f64 * 0.61).sin()))
+        .collect();
+    std::fs::write(&rec, format!("time_s,a0\n{body}")).expect("write");
+    let r = rec.to_str().expect("utf8");
+    let o = spanlab(&["analyze", r, "--connect", "not-a-url"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--connect") && err.contains("rerun+http://HOST:PORT/proxy"),
+        "{err}"
+    );
+    assert!(o.stdout.is_empty(), "the analysis ran first");
+    let out = scratch("flags-f.csv");
+    let _ = std::fs::remove_file(&out);
+    fails_naming(
+        &[
+            "features",
+            r,
+            "--out",
+            out.to_str().expect("utf8"),
+            "--window-s",
+            "2",
+        ],
+        &["--window-s 2", "at least 4 s"],
+    );
+    assert!(!out.exists());
+    fails_naming(
+        &["eigen", "--mass-at-m", "-1"],
+        &["--mass-at-m -1", "0 <= x <= 5.83 m"],
+    );
 }

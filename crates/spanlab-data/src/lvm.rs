@@ -9,7 +9,7 @@
 //! ones, LabVIEW's `X_Columns Multi`, must repeat it), and the rate comes from its whole time
 //! span, since both `Delta_X` and the printed time column are rounded. One data segment is
 //! read: a file of several is refused, with the fix. (Without a `Separator` line, the column
-//! names' separator is taken.)
+//! names' separator is taken.) A first column named `Time` is taken as the X column too.
 
 use std::path::Path;
 
@@ -50,9 +50,13 @@ pub(crate) fn parse_lvm(path: &Path, text: &str, opts: &ReadOptions) -> Result<R
             Some(names) if !names.contains('\t') => ',',
             _ => '\t',
         },
-        Some(l) => match l["Separator".len()..].trim_end_matches([',', '\t']) {
-            "\tTab" => '\t',
-            ",Comma" => ',',
+        // (The word decides: a hand-edited `Separator<Tab>Comma` means commas.)
+        Some(l) => match l["Separator".len()..]
+            .trim_end_matches([',', '\t'])
+            .trim_start_matches([',', '\t', ' '])
+        {
+            "Tab" => '\t',
+            "Comma" => ',',
             other => {
                 return Err(DataError::at(
                     path,
@@ -178,6 +182,14 @@ fn number(raw: &str, decimal_comma: bool) -> Option<f64> {
     }
 }
 
+/// Whether column `index` named `name` holds the X values (the time): LabVIEW's `X_Value`,
+/// or a first column named `Time` or `time_s` (as some exports and hand edits name it).
+fn is_time_column(name: &str, index: usize) -> bool {
+    name == "X_Value"
+        || (index == 0
+            && (name.eq_ignore_ascii_case("time") || name.eq_ignore_ascii_case("time_s")))
+}
+
 /// The columns read: their indices in the row (`keep`), names (`time_s` for the first
 /// `X_Value`), units, the channels left out for their unit, and further `X_Value` columns
 /// (LabVIEW's `X_Columns Multi`: one per channel), which must repeat the first.
@@ -205,7 +217,7 @@ fn columns(
 ) -> Result<Columns, DataError> {
     let default = opts.unit.unwrap_or(Unit::MPerS2);
     let labels = labels.filter(|v| v.iter().skip(1).any(|f| !f.is_empty()));
-    let offset = usize::from(cols.first() != Some(&"X_Value"));
+    let offset = usize::from(!cols.first().is_some_and(|c| is_time_column(c, 0)));
     let at = |msg: String| DataError::at(path, unit_line.map(|i| i + 1), Some("Y_Unit_Label"), msg);
     let mut out = Columns {
         keep: Vec::new(),
@@ -221,7 +233,7 @@ fn columns(
         if name.is_empty() || name == "Comment" {
             continue;
         }
-        if name == "X_Value" {
+        if is_time_column(name, i) {
             if out.names.iter().any(|n| n == "time_s") {
                 out.extra_x.push(i);
             } else {

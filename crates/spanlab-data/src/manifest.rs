@@ -50,14 +50,42 @@ pub fn read_manifest(path: &Path) -> Result<Manifest, DataError> {
         path: path.to_path_buf(),
         source,
     })?;
-    let mut m: Manifest = toml::from_str(&text).map_err(|e| {
+    let table: toml::Table = toml::from_str(&text).map_err(|e| {
         DataError::at(
             path,
             None,
             None,
-            format!("{}: fix the manifest", e.message()),
+            format!("not valid TOML: {}", e.to_string().trim_end()),
         )
     })?;
+    // The key of a wrong value named as the file spells it (`records.1.labels.tmd_present`).
+    let mut m: Manifest =
+        serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
+            let key = e.path().to_string();
+            let msg = e.inner().message().trim_end().to_string();
+            let msg = if key.is_empty() || key == "." {
+                msg
+            } else {
+                format!("key `{key}`: {msg}")
+            };
+            DataError::at(path, None, None, format!("{msg}: fix the manifest"))
+        })?;
+    if let Some((k, r)) = m.records.iter().enumerate().find(|(_, r)| {
+        r.file
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("toml"))
+    }) {
+        return Err(DataError::at(
+            path,
+            None,
+            None,
+            format!(
+                "key `records[{k}].file`: {} is a TOML file: a manifest lists record files \
+                 (CSV, LabVIEW LVM, Parquet), not manifests; give the records themselves",
+                r.file.display()
+            ),
+        ));
+    }
     if m.records.is_empty() {
         return Err(DataError::at(
             path,
@@ -75,8 +103,11 @@ pub fn read_manifest(path: &Path) -> Result<Manifest, DataError> {
         return Err(DataError::at(
             path,
             None,
-            Some(&format!("records.{k}.labels.time_s")),
-            format!("{t} is not a time: give the record's time in seconds, or leave it out"),
+            None,
+            format!(
+                "key `records[{k}].labels.time_s`: {t} is not a time: give the record's time in \
+                 seconds, or leave it out"
+            ),
         ));
     }
     let dir = path.parent().unwrap_or(Path::new("."));

@@ -8,7 +8,7 @@ use crate::record::{ReadOptions, Record};
 /// Reads a record, choosing the reader by extension and content: Parquet (`.parquet`),
 /// LabVIEW LVM text (first line `LabVIEW Measurement`), else CSV.
 pub fn read_record(path: &Path, opts: &ReadOptions) -> Result<Record, DataError> {
-    if path.extension().and_then(|e| e.to_str()) == Some("parquet") {
+    if crate::table::FileFormat::of(path) == Some(crate::table::FileFormat::Parquet) {
         return crate::parquet::read_record_parquet(path, opts);
     }
     let text = std::fs::read_to_string(path).map_err(|source| DataError::Io {

@@ -205,12 +205,36 @@ pub fn write_channel_features(rows: &[FeatureRow], path: &Path) -> Result<(), Da
     write_table_with_schema(&mut df, path, Some(spanlab_identify::CHANNEL_SCHEMA))
 }
 
+/// The file formats of spanlab's tables and records, told by a path's extension in any
+/// case (`f.parquet`, `F.CSV`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FileFormat {
+    /// Apache Parquet (`.parquet`).
+    Parquet,
+    /// Comma-separated text with a header row (`.csv`).
+    Csv,
+}
+
+impl FileFormat {
+    /// The format `path`'s extension names; None for any other extension, or none.
+    pub fn of(path: &Path) -> Option<FileFormat> {
+        let ext = path.extension()?.to_str()?;
+        if ext.eq_ignore_ascii_case("parquet") {
+            Some(FileFormat::Parquet)
+        } else if ext.eq_ignore_ascii_case("csv") {
+            Some(FileFormat::Csv)
+        } else {
+            None
+        }
+    }
+}
+
 /// Checks that `path` names a table format spanlab writes (`.parquet` or `.csv`), before
 /// any work: `flag` is the option or key that gave it.
 pub fn check_table_path(path: &Path, flag: &str) -> Result<(), DataError> {
-    match path.extension().and_then(|e| e.to_str()) {
-        Some("parquet" | "csv") => Ok(()),
-        _ => Err(DataError::Table {
+    match FileFormat::of(path) {
+        Some(_) => Ok(()),
+        None => Err(DataError::Table {
             path: path.to_path_buf(),
             message: format!(
                 "{flag}: unknown table format: name the output FILE.parquet or FILE.csv"
@@ -231,8 +255,9 @@ fn write_table_with_schema(
     path: &Path,
     schema: Option<&str>,
 ) -> Result<(), DataError> {
-    match path.extension().and_then(|e| e.to_str()) {
-        Some("parquet") => crate::parquet::write_parquet(
+    check_table_path(path, "the output")?;
+    match FileFormat::of(path) {
+        Some(FileFormat::Parquet) => crate::parquet::write_parquet(
             df,
             path,
             schema
@@ -240,14 +265,10 @@ fn write_table_with_schema(
                 .into_iter()
                 .collect(),
         ),
-        Some("csv") => {
+        _ => {
             spanlab_io::write_atomic(path, |w| CsvWriter::new(w).include_header(true).finish(df))?;
             Ok(())
         }
-        _ => Err(DataError::Table {
-            path: path.to_path_buf(),
-            message: "unknown table format: name the output FILE.parquet or FILE.csv".into(),
-        }),
     }
 }
 
@@ -257,9 +278,9 @@ pub fn read_table(path: &Path) -> Result<DataFrame, DataError> {
         path: path.to_path_buf(),
         message: m,
     };
-    match path.extension().and_then(|e| e.to_str()) {
-        Some("parquet") => crate::parquet::read_parquet(path).map(|(df, _)| df),
-        Some("csv") => {
+    match FileFormat::of(path) {
+        Some(FileFormat::Parquet) => crate::parquet::read_parquet(path).map(|(df, _)| df),
+        Some(FileFormat::Csv) => {
             let file = std::fs::File::open(path).map_err(|e| fail(format!("cannot open ({e})")))?;
             CsvReader::new(file)
                 .finish()

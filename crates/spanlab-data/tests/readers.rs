@@ -362,6 +362,21 @@ fn tab_separated_lvm_with_decimal_commas_reads_as_the_comma_one() {
         let r = read_record(&p, &ReadOptions::default()).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(r.channels[1].samples, c.channels[1].samples, "{name}");
     }
+    // The separator's word decides (a hand-edited `Separator<Tab>Comma` means commas), and a
+    // first column named `Time` is the X column: both read as the LabVIEW file.
+    for (name, header) in [
+        (
+            "word.lvm",
+            LVM.replace("Separator,Comma", "Separator\tComma"),
+        ),
+        ("time.lvm", LVM.replace("X_Value,", "Time,")),
+    ] {
+        let p = write(name, format!("{header}{}", rows(',', '.')).as_bytes());
+        let r = read_record(&p, &ReadOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(r.channels.len(), 2, "{name}");
+        assert_eq!(r.channels[1].samples, c.channels[1].samples, "{name}");
+        assert_eq!(r.fs_hz, c.fs_hz, "{name}");
+    }
     // A third `***End_of_Header***` starts a second segment: refused, with the fix.
     let two = format!(
         "{LVM}{}Channels,2,,\n***End_of_Header***,,,\nX_Value,Acceleration_0,Acceleration_1,Comment\n{}",

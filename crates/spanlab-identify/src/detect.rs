@@ -21,7 +21,10 @@ pub enum IdentifyError {
         source: SignalError,
     },
     /// A feature window is too short.
-    #[error("channel `{channel}`: window of {window_s} s: give at least 4 s")]
+    #[error(
+        "window of {window_s} s: give at least {} s",
+        crate::features::MIN_FEATURE_WINDOW_S
+    )]
     Window {
         /// Channel name.
         channel: String,

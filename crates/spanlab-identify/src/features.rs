@@ -252,8 +252,11 @@ fn row(
     }
 }
 
+/// The shortest feature window, s: the split features need 4 s of record.
+pub const MIN_FEATURE_WINDOW_S: f64 = 4.0;
+
 /// Features of consecutive windows of `window_s` seconds (hop: half a window), each row with
-/// its `window_start_s`. Windows shorter than 4 s are refused (the split features need them).
+/// its `window_start_s`. Windows shorter than [`MIN_FEATURE_WINDOW_S`] are refused.
 pub fn windowed_features(
     record: &str,
     channel: &Channel,
@@ -263,7 +266,7 @@ pub fn windowed_features(
     analysis: &AnalysisConfig,
     window_s: f64,
 ) -> Result<Vec<FeatureRow>, IdentifyError> {
-    if !(window_s.is_finite() && window_s >= 4.0) {
+    if !(window_s.is_finite() && window_s >= MIN_FEATURE_WINDOW_S) {
         return Err(IdentifyError::Window {
             channel: channel.name.clone(),
             window_s,

@@ -44,8 +44,8 @@ pub use detect::{
 };
 pub use drift::{PairDrift, StructureSignals, pair_drift};
 pub use features::{
-    CHANNEL_SCHEMA, COLUMNS, FeatureRow, analysed_channel_features, channel_features,
-    windowed_features,
+    CHANNEL_SCHEMA, COLUMNS, FeatureRow, MIN_FEATURE_WINDOW_S, analysed_channel_features,
+    channel_features, windowed_features,
 };
 pub use record_features::{Cell, EVIDENCE_TESTS, RECORD_SCHEMA, RecordFeatures, record_features};
 pub use trace::{Trace, trace_contrast_db};

@@ -244,7 +244,7 @@ pub fn check_channels(
                 && let Some(k) = c.iter().position(|v| !v.is_finite())
             {
                 return Err(bad(
-                    format!("sample {k} is {}", c[k]),
+                    format!("sample {k} (counting from 0) is {}", c[k]),
                     "remove or interpolate non-finite samples",
                 ));
             }
@@ -255,7 +255,10 @@ pub fn check_channels(
                     .max_by(|&i, &j| c[i].abs().total_cmp(&c[j].abs()))
                     .unwrap_or(0);
                 return Err(bad(
-                    format!("sample {k} is {:e}, beyond any sensor's range", c[k]),
+                    format!(
+                        "sample {k} (counting from 0) is {:e}, beyond any sensor's range",
+                        c[k]
+                    ),
                     "check the file's unit and that sample (a corrupt value or a wrong column)",
                 ));
             }

@@ -54,9 +54,17 @@ pub enum ModelError {
 impl ModelError {
     /// Shorthand for [`ModelError::InvalidField`].
     pub fn field(key: impl Into<String>, value: impl ToString, reason: impl Into<String>) -> Self {
+        // A number too large or small to print plainly (1e300 has 301 digits) in exponent form.
+        let value = value.to_string();
+        let value = match value.parse::<f64>() {
+            Ok(x) if x.is_finite() && x != 0.0 && !(1e-5..1e16).contains(&x.abs()) => {
+                format!("{x:e}")
+            }
+            _ => value,
+        };
         Self::InvalidField {
             key: key.into(),
-            value: value.to_string(),
+            value,
             reason: reason.into(),
         }
     }

@@ -565,19 +565,31 @@ impl Scenario {
         }
         let total = self.duration_s();
         if total / self.time.dt_s > 5.0e7 {
+            // A crossing's record lasts as long as the mass takes: a crossing (or a free
+            // vibration) of over an hour is its key's value, not the step's.
+            let crossing = self.crossing_time_s();
+            const HOUR_S: f64 = 3600.0;
+            let (key, value) = if !self.crossing() {
+                ("time.duration_s", self.time.duration_s)
+            } else if crossing > HOUR_S {
+                ("moving_mass.speed_m_per_s", self.moving_mass.speed_m_per_s)
+            } else if self.time.free_vibration_s > HOUR_S {
+                ("time.free_vibration_s", self.time.free_vibration_s)
+            } else {
+                ("time.dt_s", self.time.dt_s)
+            };
+            let parts = if self.crossing() {
+                format!(" (the crossing {crossing:.4e} s, then time.free_vibration_s)")
+            } else {
+                String::new()
+            };
             return Err(ModelError::field(
-                if self.crossing() {
-                    "time.dt_s"
-                } else {
-                    "time.duration_s"
-                },
-                if self.crossing() {
-                    self.time.dt_s
-                } else {
-                    self.time.duration_s
-                },
+                key,
+                value,
                 format!(
-                    "{total:.1} s at this step is over 5e7 samples: use a larger step or a shorter record"
+                    "{total:.4e} s of record{parts} at time.dt_s = {:?} s is over 5e7 samples: \
+                     use a larger step or a shorter record",
+                    self.time.dt_s
                 ),
             ));
         }

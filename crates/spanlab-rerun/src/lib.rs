@@ -55,7 +55,7 @@ pub use rerun::RecordingStream;
 pub use run::{RunData, log_run};
 pub use scene::{SceneOptions, SceneSummary, log_scene};
 pub use series::{SensorChannel, log_sensors, log_series, log_tmd_energy};
-pub use sink::{DEFAULT_CONNECT_URL, Finished, Recorder, Sinks};
+pub use sink::{DEFAULT_CONNECT_URL, Finished, Recorder, Sinks, check_viewer_url};
 pub use spectra::{FrequencyTrack, log_channel_spectra, log_model_tracks, model_tracks};
 pub use sweep::{Confusion, SweepPoint, log_sweep_summary};
 

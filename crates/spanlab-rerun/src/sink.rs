@@ -55,11 +55,22 @@ pub struct Recorder {
     started: Instant,
 }
 
+/// Parses a viewer URL (`rerun+http://HOST:PORT/proxy`); the error says what is expected.
+fn parse_viewer_url(url: &str) -> Result<ProxyUri, String> {
+    url.parse().map_err(|e| {
+        format!("`{url}` is not a viewer URL ({e}); expected rerun+http://HOST:PORT/proxy")
+    })
+}
+
+/// Checks a viewer URL's form, before any work (whether a viewer listens there is checked
+/// when the recording opens).
+pub fn check_viewer_url(url: &str) -> Result<(), String> {
+    parse_viewer_url(url).map(|_| ())
+}
+
 /// Parses a viewer URL and checks that something listens there (one TCP connection, 2 s).
 fn probe_viewer(url: &str) -> Result<ProxyUri, String> {
-    let uri: ProxyUri = url.parse().map_err(|e| {
-        format!("`{url}` is not a viewer URL ({e}); expected rerun+http://HOST:PORT/proxy")
-    })?;
+    let uri = parse_viewer_url(url)?;
     let host = uri.origin.host.to_string();
     let host = host.trim_start_matches('[').trim_end_matches(']');
     let addrs: Vec<_> = (host, uri.origin.port)

@@ -16,15 +16,24 @@ pub fn analyse(cfg: &WorkspaceConfig, run: &mut Run) -> Result<()> {
     // instead of finding a fundamental in rounding noise.
     let names: Vec<String> = run.record.channels.iter().map(|c| c.name.clone()).collect();
     let samples: Vec<&[f64]> = run.record.channels.iter().map(|c| &c.samples[..]).collect();
+    // Errors name the record once: its file, or the run of a record made in memory (its
+    // source is its id).
+    let what = || {
+        if run.record.source.as_os_str() == run.record.id.as_str() {
+            format!("spectra of run `{}`", run.id())
+        } else {
+            format!("spectra of {}", run.record.source.display())
+        }
+    };
     spanlab_modal::modes::check_channels(&names, &samples)
-        .map_err(|e| crate::error::invalid(format!("{}: {e}", run.record.source.display())))?;
+        .map_err(|e| crate::error::invalid(format!("{}: {e}", what())))?;
     let an = run
         .record
         .channels
         .iter()
         .map(|c| ChannelAnalysis::compute(&c.name, &c.samples, fs, &cfg.analysis))
         .collect::<Result<Vec<_>, _>>()
-        .with_context(|| format!("spectra of run `{}`", run.id()))?;
+        .with_context(what)?;
     run.analysis = Some(an);
     Ok(())
 }

@@ -110,7 +110,7 @@ pub fn feature_runs(
         let title = r.id.clone();
         let mut run = measured_run(r, title, ident, None);
         if ident.f0_from_record || identify_all {
-            analyse(cfg, &mut run).with_context(|| format!("spectra of {}", run.title))?;
+            analyse(cfg, &mut run)?;
             identify(cfg, &mut run, false).with_context(|| format!("analysing {}", run.title))?;
         }
         runs.push(run);
@@ -158,7 +158,7 @@ pub fn analyze(cfg: &WorkspaceConfig, req: &AnalyzeRequest, log: Log) -> Result<
     for rec in records {
         let title = rec.source.display().to_string();
         let mut run = measured_run(rec, title, ident, trace.clone());
-        analyse(cfg, &mut run).with_context(|| format!("spectra of {}", run.title))?;
+        analyse(cfg, &mut run)?;
         identify(cfg, &mut run, req.trace).with_context(|| format!("analysing {}", run.title))?;
         runs.push(run);
     }

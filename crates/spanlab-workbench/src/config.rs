@@ -510,6 +510,10 @@ pub fn load(config: Option<&Path>, sets: &[String]) -> Result<(WorkspaceConfig, 
             e.to_string().trim_end()
         ))
     })?;
+    let mut table = table;
+    if let Source::File(p) = &source {
+        resolve_beside(&mut table, p);
+    }
     let mut value = toml::Value::Table(table);
     for s in sets {
         apply_set(&mut value, s).with_context(|| format!("in --set {s}"))?;
@@ -530,6 +534,20 @@ pub fn load(config: Option<&Path>, sets: &[String]) -> Result<(WorkspaceConfig, 
     cfg.validate()
         .map_err(|e| invalid(format!("{origin}: {e}")))?;
     Ok((cfg, source))
+}
+
+/// A configuration file's own relative paths (`structure.modes_from`) name files beside it,
+/// not in the working folder; a path given with `--set` stays the command line's.
+fn resolve_beside(table: &mut toml::Table, config: &Path) {
+    let Some(dir) = config.parent().filter(|d| !d.as_os_str().is_empty()) else {
+        return;
+    };
+    if let Some(toml::Value::Table(st)) = table.get_mut("structure")
+        && let Some(toml::Value::String(from)) = st.get_mut("modes_from")
+        && Path::new(from.as_str()).is_relative()
+    {
+        *from = dir.join(from.as_str()).to_string_lossy().into_owned();
+    }
 }
 
 /// Deserialises `value`, naming the key of the first error (`beam.length_m`) and reminding

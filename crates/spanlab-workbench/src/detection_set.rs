@@ -249,6 +249,8 @@ const PRIOR_STREAM: u64 = 0x0070_7269_6f72;
 
 const MODAL_MASS_KG: f64 = 1000.0;
 const DT_S: f64 = 1.0 / 128.0;
+/// The shortest ambient or hammer record a spec may ask for, s.
+const MIN_RECORD_S: f64 = 2.0;
 
 impl DetectionSetSpec {
     /// Reads a spec file.
@@ -352,6 +354,14 @@ impl FieldRanges {
         ] {
             if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && hi >= lo) {
                 return Err(format!("{k} = [{lo}, {hi}]: give 0 < low <= high"));
+            }
+        }
+        for (k, [lo, _]) in [("ambient_s", self.ambient_s), ("hammer_s", self.hammer_s)] {
+            if lo < MIN_RECORD_S {
+                return Err(format!(
+                    "{k} = [{lo}, ..]: give records of at least {MIN_RECORD_S} s (the spectra \
+                     need two of their 1 s windows; field records are 60-600 s)"
+                ));
             }
         }
         let [lo, hi] = self.crossing_tail_s;

@@ -82,6 +82,19 @@ pub fn monitor(cfg: &WorkspaceConfig, req: &MonitorRequest, log: Log) -> Result<
         spanlab_figures::check_figure_path(f)?;
     }
     let timed = records.iter().all(|r| r.labels.time_s.is_some());
+    // Some records timed and some not would put the untimed ones at their index, among times
+    // of another scale: refused, naming one of each.
+    if !timed && let Some(with) = records.iter().find(|r| r.labels.time_s.is_some()) {
+        let without = records
+            .iter()
+            .find(|r| r.labels.time_s.is_none())
+            .map_or_else(String::new, |r| r.source.display().to_string());
+        return Err(invalid(format!(
+            "monitor: {} has labels.time_s and {without} has none: give every record of the \
+             manifest its time, or none (then the records are taken in order)",
+            with.source.display()
+        )));
+    }
     if timed {
         records.sort_by(|a, b| {
             let t = |r: &spanlab_data::Record| r.labels.time_s.unwrap_or(f64::NAN);
@@ -104,7 +117,7 @@ pub fn monitor(cfg: &WorkspaceConfig, req: &MonitorRequest, log: Log) -> Result<
         };
         let file = rec.source.display().to_string();
         let mut run = measured_run(rec, file.clone(), ident, None);
-        analyse(cfg, &mut run).with_context(|| format!("spectra of {file}"))?;
+        analyse(cfg, &mut run)?;
         identify(cfg, &mut run, false).with_context(|| format!("analysing {file}"))?;
         let d = run.tmd.as_ref().expect("identify sets the decision");
         let est = [

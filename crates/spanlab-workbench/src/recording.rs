@@ -57,6 +57,12 @@ pub fn record(
     Ok(Some(done))
 }
 
+/// A viewer URL as `--connect` takes it, its form checked before any work (for a command
+/// line parser: the URL back, or the message).
+pub fn viewer_url(url: &str) -> std::result::Result<String, String> {
+    spanlab_rerun::check_viewer_url(url).map(|()| url.to_string())
+}
+
 /// Fails with the viewer's message when streaming was asked for and did not happen.
 pub fn check_streamed(done: &Option<Finished>) -> Result<()> {
     if let Some(Finished {

@@ -6,6 +6,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 use spanlab_data::Record;
+use spanlab_data::table::FileFormat;
 use spanlab_identify::Trace;
 use spanlab_model::{Labels, Scenario, SolverKind, SolverOptions, den_hartog_retune};
 
@@ -167,7 +168,7 @@ pub fn write_csv(path: &Path, sim: &Simulation) -> Result<()> {
 /// channels' kinds and positions and the labels kept). Another name is refused before any
 /// work ([`check_record_path`]).
 pub fn write_record_file(path: &Path, sim: &Simulation) -> Result<()> {
-    if path.extension().and_then(|e| e.to_str()) == Some("parquet") {
+    if FileFormat::of(path) == Some(FileFormat::Parquet) {
         spanlab_data::write_record(&simulated_record("simulated", sim), path)?;
         Ok(())
     } else {
@@ -178,9 +179,9 @@ pub fn write_record_file(path: &Path, sim: &Simulation) -> Result<()> {
 /// Checks that a simulated record's path names a format spanlab writes it in (`.csv` or
 /// `.parquet`), before the simulation runs.
 pub fn check_record_path(path: &Path) -> Result<()> {
-    match path.extension().and_then(|e| e.to_str()) {
-        Some("csv" | "parquet") => Ok(()),
-        _ => Err(crate::error::invalid(format!(
+    match FileFormat::of(path) {
+        Some(_) => Ok(()),
+        None => Err(crate::error::invalid(format!(
             "{}: --out writes the record as CSV or Parquet: name it FILE.csv or FILE.parquet",
             path.display()
         ))),

@@ -479,6 +479,12 @@ pub fn sweep(cfg: &WorkspaceConfig, req: &SweepRequest, log: Log) -> Result<Swee
         if n == 0 {
             bail!("--n 0: give at least 1 case");
         }
+        if sc.grid.is_some() {
+            bail!(
+                "--n {n}: the spec's [grid] fixes the cases (every combination of its values): \
+                 drop --n, or give random draws instead of the grid"
+            );
+        }
         sc.n = n;
     }
     if let Some(s) = req.seed {
@@ -526,11 +532,23 @@ pub fn sweep(cfg: &WorkspaceConfig, req: &SweepRequest, log: Log) -> Result<Swee
         }
     }
     log.info(format!(
-        "{} scenarios ({} rows) in {seconds:.1} s, {:.0} scenarios/s; wrote {}",
+        "{} scenarios ({} rows) in {seconds:.1} s, {:.0} scenarios/s; wrote {} and {}{}",
         mine.len(),
         rows.len(),
         mine.len() as f64 / seconds,
-        part.display()
+        part.display(),
+        record_part.display(),
+        if req.records {
+            format!(
+                ", and the records to {}",
+                req.out
+                    .join("records")
+                    .join(format!("shard={shard}"))
+                    .display()
+            )
+        } else {
+            String::new()
+        }
     ));
     let points: Vec<spanlab_rerun::SweepPoint> = outputs
         .iter()
@@ -580,12 +598,15 @@ pub fn sweep(cfg: &WorkspaceConfig, req: &SweepRequest, log: Log) -> Result<Swee
 }
 
 impl SweepReport {
-    /// The `sweep --json` document.
+    /// The `sweep --json` document: the run's files and speed, and the records' blind
+    /// decisions against the labels (as in [`SweepReport::summary`]).
     pub fn json(&self, req: &SweepRequest) -> Value {
         json!({
             "recording": finished_json(&self.recorded),
             "scenarios": self.scenarios,
             "rows": self.rows,
+            "seed": self.seed,
+            "detection": self.detection(),
             "shard": req.shard.0,
             "shards": req.shard.1,
             "seconds": self.seconds,
@@ -599,20 +620,26 @@ impl SweepReport {
     /// The deterministic summary (counts, and the records' blind decisions against the
     /// labels).
     pub fn summary(&self, req: &SweepRequest) -> Value {
-        let c = &self.confusion;
         json!({
             "scenarios": self.scenarios,
             "rows": self.rows,
             "seed": self.seed,
             "shard": req.shard.0,
             "shards": req.shard.1,
-            "detection": {
-                "true_positive": c.true_positive,
-                "false_positive": c.false_positive,
-                "false_negative": c.false_negative,
-                "true_negative": c.true_negative,
-                "accuracy": c.accuracy(),
-            },
+            "detection": self.detection(),
+        })
+    }
+
+    /// The records' blind decisions against their labels: the confusion counts and the
+    /// accuracy.
+    fn detection(&self) -> Value {
+        let c = &self.confusion;
+        json!({
+            "true_positive": c.true_positive,
+            "false_positive": c.false_positive,
+            "false_negative": c.false_negative,
+            "true_negative": c.true_negative,
+            "accuracy": c.accuracy(),
         })
     }
 

@@ -409,6 +409,19 @@ pub fn run(cfg: &WorkspaceConfig, req: &PipelineRequest, log: Log) -> Result<Pip
     outputs.push(("--rrd", req.recording.rrd.as_deref()));
     spanlab_io::check_outputs(&outputs, &[&req.pipeline])
         .with_context(|| format!("{}", req.pipeline.display()))?;
+    // Each simulate stage's `set`, applied to the configuration before stage 1 runs.
+    for (i, stage) in p.stages.iter().enumerate() {
+        if let Stage::Simulate(st) = stage {
+            cfg.with_sets(&st.set).with_context(|| {
+                format!(
+                    "{}: stage {} (simulate `{}`)",
+                    req.pipeline.display(),
+                    i + 1,
+                    st.id
+                )
+            })?;
+        }
+    }
     let bar = log.bar(
         p.stages.len() as u64,
         "{elapsed_precise} [{bar:30}] {pos}/{len} stages: {msg}",

@@ -448,6 +448,23 @@ pub fn read(path: &Path) -> Result<Pipeline> {
                 }
             }
         }
+        // A features stage's tables: a format spanlab writes, named before any stage runs.
+        if let Stage::Features(x) = s {
+            for (key, file) in [
+                ("file", Some(&x.file)),
+                ("record_file", x.record_file.as_ref()),
+            ] {
+                if let Some(file) = file {
+                    spanlab_data::table::check_table_path(file, key).map_err(|e| {
+                        crate::error::invalid(format!(
+                            "{}: stage {} (features): {e}",
+                            path.display(),
+                            i + 1
+                        ))
+                    })?;
+                }
+            }
+        }
         // A load stage's identification keys, checked before any stage writes and named as
         // the pipeline spells them (not as `analyze`'s flags).
         if let Stage::Load(l) = s {
