@@ -339,6 +339,39 @@ fn a_small_draw_of_the_development_set_keeps_bare_spans_bare() {
     assert!(errors[errors.len() / 2] < 0.03, "{errors:?}");
 }
 
+/// The bare one-station spans of seed 27 called TMDs, at most: 12 of 120 now, 24 while a
+/// `spectrum` match counted with one station (the README's seeds 1-4: 10-11 % now, 15-23 %
+/// before).
+const MAX_ONE_STATION_FALSE_ALARMS: usize = 15;
+
+#[test]
+fn with_one_station_a_bare_span_is_seldom_called_a_tmd() {
+    // 120 bare spans of the development set's structures, one station, every excitation,
+    // seed 27 (not tuned on). No shape test guards a pair there, and a match of the pair's
+    // peak-amplitude ratio (the `spectrum` test), which natural modes' pairs show as often
+    // as TMDs' pairs, used to carry it.
+    let mut spec = development_spec(27);
+    let r = &mut spec.ranges;
+    r.tmd_fraction = 0.0;
+    r.stations = vec![1];
+    let outcomes = spec
+        .evaluate(&WorkspaceConfig::default(), 120)
+        .expect("draw");
+    let called: Vec<&str> = outcomes
+        .iter()
+        .filter(|o| !o.undecided && o.verdict != Verdict::NoTmd)
+        .map(|o| o.id.as_str())
+        .collect();
+    eprintln!("{} of 120 called TMDs: {called:?}", called.len());
+    // A match with one station counts nothing; a mismatch still rejects a pair.
+    for o in &outcomes {
+        for e in o.evidence.iter().filter(|e| e.test == "spectrum") {
+            assert!(e.llr <= 0.0, "{}: {}", o.id, e.says);
+        }
+    }
+    assert!(called.len() <= MAX_ONE_STATION_FALSE_ALARMS, "{called:?}");
+}
+
 #[test]
 fn a_mass_crossing_a_bare_span_is_not_read_as_a_tmd_pair() {
     // 40 crossings of bare spans of the development set's structures, 2-3 stations, seed 7

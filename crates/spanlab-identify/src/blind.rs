@@ -15,7 +15,9 @@
 //!   under a TMD and around `natural_damping_median` for natural modes;
 //! - `spectrum`: the pair's peak-amplitude ratio in the first singular value of the
 //!   spectral matrix against the two-DOF accelerance's (broadband force on the structure),
-//!   log-normal of spread `spectrum_sigma`, against log-uniform within `spectrum_range`.
+//!   log-normal of spread `spectrum_sigma`, against log-uniform within `spectrum_range`
+//!   (a match counted from `spectrum_min_stations` stations: with one, natural modes'
+//!   pairs match as closely; a mismatch always counts).
 //!
 //! The structural damping ξ_s the inversion needs is searched over
 //! `structure_damping_range` (a heavy TMD's pair swaps its roles within a few tenths of a
@@ -119,6 +121,13 @@ pub struct DetectionCriteria {
     pub spectrum_sigma: f64,
     /// Under the bare alternative the ratio is log-uniform within this factor either way.
     pub spectrum_range: f64,
+    /// Stations from which a match in the `spectrum` test counts in the decision (a
+    /// mismatch always does). With one station the pairs of natural modes that win match
+    /// the two-DOF model's ratio as closely as TMDs' pairs do (on the development draw,
+    /// seed 1: the log of the observed over the model's ratio has a median 0.04 and a
+    /// spread of 0.30 over 77 bare pairs, 0.05 and 0.36 over 130 TMD pairs), so a match
+    /// tells nothing there; a mismatch still rejects a pair.
+    pub spectrum_min_stations: usize,
     /// The largest peak-amplitude ratio of a TMD pair in the two-DOF model (beyond it, a
     /// Gaussian fall-off of width `design_width` in log units).
     pub max_pair_level_ratio: f64,
@@ -237,6 +246,7 @@ impl Default for DetectionCriteria {
             lone_damping_limit: 3.0,
             spectrum_sigma: 0.4,
             spectrum_range: 30.0,
+            spectrum_min_stations: 2,
             max_pair_level_ratio: 20.0,
             structure_damping_range: (0.002, 0.02),
             structure_damping_sigma: std::f64::consts::LN_2,
@@ -835,6 +845,17 @@ fn candidate(
     });
     let mut llr = shape + design + damping + occam;
     if let Some((t, says)) = spectrum_llr(modal, &poles, &sys, c) {
+        let (t, says) = if stations >= c.spectrum_min_stations || t <= 0.0 {
+            (t, says)
+        } else {
+            (
+                0.0,
+                format!(
+                    "{says}; a match not counted with {stations} station (natural modes' \
+                     pairs match as closely)"
+                ),
+            )
+        };
         evidence.push(Evidence {
             test: "spectrum",
             llr: t,
