@@ -340,7 +340,7 @@ fn a_small_draw_of_the_development_set_keeps_bare_spans_bare() {
 }
 
 /// The bare one-station spans of seed 27 called TMDs, at most: 12 of 120 now, 24 while a
-/// `spectrum` match counted with one station (the README's seeds 1-4: 10-11 % now, 15-23 %
+/// `spectrum` match counted with one station (the README's seeds 1-4: 8-11 % now, 15-23 %
 /// before).
 const MAX_ONE_STATION_FALSE_ALARMS: usize = 15;
 

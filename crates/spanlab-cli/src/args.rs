@@ -310,7 +310,7 @@ pub struct FeaturesArgs {
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
     /// Also one row per window of this many seconds (hop: half a window; at least 4 s).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub window_s: Option<f64>,
     /// Also the record-level table (one row per record: its modes, the blind decision, the
     /// PSD plateau): FILE.parquet or FILE.csv.

@@ -50,11 +50,15 @@ fn dispatch(
     use spanlab_workbench::{analyze, dataset, pipeline, reports, sweep};
     match command {
         Command::Simulate(a) => print::simulate(cfg, a, json, log),
-        Command::Eigen(a) => print::eigen(
-            &reports::eigen(cfg, a.mass_at_m)
-                .with_context(|| format!("--mass-at-m {}", a.mass_at_m.unwrap_or_default()))?,
-            json,
-        ),
+        Command::Eigen(a) => {
+            let report = match a.mass_at_m {
+                Some(x) => {
+                    reports::eigen(cfg, Some(x)).with_context(|| format!("--mass-at-m {x}"))?
+                }
+                None => reports::eigen(cfg, None)?,
+            };
+            print::eigen(&report, json)
+        }
         Command::Design => print::design(&reports::design(cfg)?, json),
         Command::Analyze(a) => {
             let report = analyze::analyze(cfg, &a.request(), log)?;

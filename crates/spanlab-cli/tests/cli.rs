@@ -528,6 +528,37 @@ fn dataset_features_and_sweep_commands_write_their_tables() {
         assert_eq!(counts.iter().sum::<u64>(), 3, "{v}");
         let right = (counts[0] + counts[3]) as f64 / 3.0;
         assert_eq!(d["accuracy"].as_f64(), Some(right), "{v}");
+        // ... and they are the record rows' labels and decisions.
+        let i = shard.split('/').next().expect("shard");
+        let df = spanlab_data::table::read_table(
+            &sw.join(format!("record_features/shard={i}/part-0.parquet")),
+        )
+        .expect("record rows");
+        let column = |name: &str| -> Vec<bool> {
+            df.column(name)
+                .expect(name)
+                .cast(&polars::prelude::DataType::Float64)
+                .expect("flags")
+                .f64()
+                .expect("flags")
+                .iter()
+                .map(|b| b == Some(1.0))
+                .collect()
+        };
+        let mut from_rows = [0u64; 4];
+        for (truth, called) in column("tmd_present")
+            .into_iter()
+            .zip(column("tmd_detected"))
+        {
+            let k = match (truth, called) {
+                (true, true) => 0,
+                (false, true) => 1,
+                (true, false) => 2,
+                (false, false) => 3,
+            };
+            from_rows[k] += 1;
+        }
+        assert_eq!(counts, from_rows, "{v}");
     }
     for shard in 0..2 {
         for table in ["features", "record_features"] {
@@ -708,13 +739,19 @@ fn specs_manifests_and_records_with_impossible_values_name_the_file_and_the_fiel
         ("crossing_tail_s", "[3.0, -1.0]"),
         ("snr_db", "[40.0, 20.0]"),
         ("structural_damping", "[0.002, 2.0]"),
-        ("ambient_s", "[0.5, 1.0]"),
-        ("hammer_s", "[1.0, 1.5]"),
     ] {
         let spec = put("field-spec.toml", &edit(key, value));
         fails_naming(
             &["detection-set", &spec, "--records", "2"],
             &["field-spec.toml", key],
+        );
+    }
+    // Records too short for the spectra: named with the shortest, before any is drawn.
+    for (key, value) in [("ambient_s", "[0.5, 1.0]"), ("hammer_s", "[1.0, 1.5]")] {
+        let spec = put("short-spec.toml", &edit(key, value));
+        fails_naming(
+            &["detection-set", &spec, "--records", "2"],
+            &["short-spec.toml", key, "at least 2 s"],
         );
     }
     let spec = put("field-spec.toml", &field);
@@ -735,7 +772,7 @@ fn specs_manifests_and_records_with_impossible_values_name_the_file_and_the_fiel
     );
     fails_naming(
         &["monitor", &m, "--out", &put("m.csv", "")],
-        &["records[0].labels.time_s"],
+        &["records.0.labels.time_s"],
     );
     // Some records timed and some not: refused, not the untimed ones put at their index.
     put("ok2.csv", &format!("time_s,acc_L1_m_per_s2\n{body}"));
@@ -754,7 +791,7 @@ fn specs_manifests_and_records_with_impossible_values_name_the_file_and_the_fiel
     );
     fails_naming(
         &["analyze", &m],
-        &["typed.toml", "records[1].labels.tmd_present", "boolean"],
+        &["typed.toml", "records.1.labels.tmd_present", "boolean"],
     );
     let m = put(
         "nested.toml",
@@ -762,7 +799,7 @@ fn specs_manifests_and_records_with_impossible_values_name_the_file_and_the_fiel
     );
     fails_naming(
         &["analyze", &m],
-        &["nested.toml", "records[0].file", "not manifests"],
+        &["nested.toml", "records.0.file", "not manifests"],
     );
     // A rate that contradicts the time column; picks outside the band; a dead record.
     fails_naming(
@@ -940,7 +977,9 @@ fn an_lvm_force_channel_is_left_out_with_a_notice() {
     let out = succeeds(&["analyze", path, "--json"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        err.contains("channel `Force_0` not read: its unit `N` is not g or m/s2"),
+        err.contains(
+            "column `Force_0` not read as a channel: the file gives it in `N`, not in g or m/s2"
+        ),
         "{err}"
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
@@ -954,7 +993,8 @@ fn an_lvm_force_channel_is_left_out_with_a_notice() {
     assert_eq!(read, ["Acceleration_0", "Acceleration_1"], "{r}");
     assert_eq!(
         r["channels_not_read"],
-        serde_json::json!([{"name": "Force_0", "unit": "N"}])
+        serde_json::json!([{"name": "Force_0", "unit": "N",
+            "reason": "the file gives it in `N`, not in g or m/s2"}])
     );
     fails_naming(
         &["analyze", path, "--channel", "Force_0"],
@@ -1079,6 +1119,19 @@ fn formats_masses_and_names_are_checked_before_the_work() {
         "{}",
         &text[..text.len().min(80)]
     );
+    // A record named .PARQUET is written and read as Parquet (its channel kinds kept: the
+    // TMD's channel stays out of the stations), not as CSV text.
+    let pq = scratch("SIM-CAPS.PARQUET");
+    succeeds(&["simulate", "--out", pq.to_str().expect("utf8"), "-q"]);
+    assert_eq!(&std::fs::read(&pq).expect("record")[..4], b"PAR1");
+    let v = json(&["analyze", pq.to_str().expect("utf8"), "--json", "-q"]);
+    let names: Vec<&str> = v["records"][0]["channels"]
+        .as_array()
+        .expect("channels")
+        .iter()
+        .map(|c| c["name"].as_str().expect("name"))
+        .collect();
+    assert!(!names.is_empty() && !names.contains(&"time_s"), "{names:?}");
     fails_naming(
         &[
             "simulate",
@@ -1222,5 +1275,47 @@ fn flag_values_that_cannot_work_are_named_with_the_flag() {
     fails_naming(
         &["eigen", "--mass-at-m", "-1"],
         &["--mass-at-m -1", "0 <= x <= 5.83 m"],
+    );
+    // validate's --out is checked before the checks run (a folder is named as one).
+    let folder = scratch("flags-folder");
+    std::fs::create_dir_all(&folder).expect("mkdir");
+    fails_naming(
+        &["validate", "--out", folder.to_str().expect("utf8")],
+        &["--out names a folder"],
+    );
+    // A dead channel's error names its record once.
+    let dead = scratch("flags-dead.csv");
+    let rows: String = (0..800)
+        .map(|k| format!("{},{},0\n", k as f64 / 100.0, (k as f64 * 0.61).sin()))
+        .collect();
+    std::fs::write(&dead, format!("time_s,a0,a1\n{rows}")).expect("write");
+    let e = fails_naming(
+        &["analyze", dead.to_str().expect("utf8")],
+        &["spectra of", "`a1`", "constant"],
+    );
+    assert_eq!(e.matches("flags-dead.csv").count(), 1, "{e}");
+    // A record of many channels says that its analysis will take time, and how to choose.
+    let names: Vec<String> = (0..40).map(|c| format!("a{c}")).collect();
+    let rows: String = (0..300)
+        .map(|k| {
+            let v: Vec<String> = (0..40)
+                .map(|c| format!("{:.6}", ((k * (c + 3)) as f64 * 0.37).sin()))
+                .collect();
+            format!("{},{}\n", k as f64 / 100.0, v.join(","))
+        })
+        .collect();
+    let wide = scratch("flags-wide.csv");
+    std::fs::write(&wide, format!("time_s,{}\n{rows}", names.join(","))).expect("write");
+    let w = wide.to_str().expect("utf8");
+    let o = spanlab(&["analyze", w, "--channel", "a0", "--channel", "a1"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success() && !err.contains("40 channels"), "{err}");
+    let f = scratch("flags-wide-f.csv");
+    let o = spanlab(&["features", w, "--out", f.to_str().expect("utf8")]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("40 channels") && err.contains("--channel"),
+        "{err}"
     );
 }

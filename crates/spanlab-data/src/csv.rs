@@ -171,7 +171,8 @@ pub(crate) fn parse_csv(path: &Path, text: &str, opts: &ReadOptions) -> Result<R
         }
     };
     for (i, c) in names.iter().enumerate() {
-        if c.is_empty() {
+        // (An unnamed first column may be an index: the reader leaves it out if it counts.)
+        if c.is_empty() && i > 0 {
             return Err(DataError::at(
                 path,
                 Some(header_line),

@@ -57,6 +57,21 @@ fn location(line: Option<usize>, column: Option<&str>) -> String {
     }
 }
 
+/// The key of a value as spanlab's messages and `--set` spell it: its path with list indices
+/// as dotted numbers (`records.1.labels.tmd_present`, not serde's `records[1]`).
+pub fn dotted_key(path: &serde_path_to_error::Path) -> String {
+    use serde_path_to_error::Segment;
+    path.iter()
+        .map(|s| match s {
+            Segment::Seq { index } => index.to_string(),
+            Segment::Map { key } => key.clone(),
+            Segment::Enum { variant } => variant.clone(),
+            Segment::Unknown => "?".to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join(".")
+}
+
 impl DataError {
     pub(crate) fn at(
         path: &std::path::Path,

@@ -25,7 +25,7 @@ mod record;
 pub mod table;
 
 pub use csv::{read_csv, write_channels_csv, write_record_csv};
-pub use error::DataError;
+pub use error::{DataError, dotted_key};
 pub use lvm::read_lvm;
 pub use parquet::{read_parquet, write_parquet, write_record};
 pub use read::read_record;

@@ -9,7 +9,8 @@
 //! ones, LabVIEW's `X_Columns Multi`, must repeat it), and the rate comes from its whole time
 //! span, since both `Delta_X` and the printed time column are rounded. One data segment is
 //! read: a file of several is refused, with the fix. (Without a `Separator` line, the column
-//! names' separator is taken.) A first column named `Time` is taken as the X column too.
+//! names' separator is taken.) A first column named `Time` or `time_s` (in any case) is
+//! taken as the X column too.
 
 use std::path::Path;
 
@@ -169,7 +170,7 @@ pub(crate) fn parse_lvm(path: &Path, text: &str, opts: &ReadOptions) -> Result<R
         }
     }
     let mut record = finish(path, names, data, time_slot, &rows, units, opts)?;
-    record.left_out = left_out;
+    record.left_out.splice(0..0, left_out);
     Ok(record)
 }
 
@@ -190,8 +191,7 @@ fn is_time_column(name: &str, index: usize) -> bool {
             && (name.eq_ignore_ascii_case("time") || name.eq_ignore_ascii_case("time_s")))
 }
 
-/// The columns read: their indices in the row (`keep`), names (`time_s` for the first
-/// `X_Value`), units, the channels left out for their unit, and further `X_Value` columns
+/// The columns read: their indices in the row (`keep`), names (`time_s` for the X column), units, the channels left out for their unit, and further `X_Value` columns
 /// (LabVIEW's `X_Columns Multi`: one per channel), which must repeat the first.
 struct Columns {
     keep: Vec<usize>,
@@ -276,7 +276,8 @@ fn columns(
                     None => {
                         out.left_out.push(LeftOut {
                             name: name.to_string(),
-                            unit: label.to_string(),
+                            unit: Some(label.to_string()),
+                            reason: format!("the file gives it in `{label}`, not in g or m/s2"),
                         });
                         continue;
                     }
@@ -301,7 +302,7 @@ fn columns(
         let listed: Vec<String> = out
             .left_out
             .iter()
-            .map(|l| format!("{} in {}", l.name, l.unit))
+            .map(|l| format!("{} in {}", l.name, l.unit.as_deref().unwrap_or("?")))
             .collect();
         return Err(at(format!(
             "no channel in g or m/s2 ({}): spanlab reads accelerations in g or m/s2; fix the \

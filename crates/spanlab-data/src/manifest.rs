@@ -58,12 +58,12 @@ pub fn read_manifest(path: &Path) -> Result<Manifest, DataError> {
             format!("not valid TOML: {}", e.to_string().trim_end()),
         )
     })?;
-    // The key of a wrong value named as the file spells it (`records.1.labels.tmd_present`).
+    // The key of a wrong value named as `--set` spells keys (`records.1.labels.tmd_present`).
     let mut m: Manifest =
         serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
-            let key = e.path().to_string();
+            let key = crate::error::dotted_key(e.path());
             let msg = e.inner().message().trim_end().to_string();
-            let msg = if key.is_empty() || key == "." {
+            let msg = if key.is_empty() {
                 msg
             } else {
                 format!("key `{key}`: {msg}")
@@ -80,7 +80,7 @@ pub fn read_manifest(path: &Path) -> Result<Manifest, DataError> {
             None,
             None,
             format!(
-                "key `records[{k}].file`: {} is a TOML file: a manifest lists record files \
+                "key `records.{k}.file`: {} is a TOML file: a manifest lists record files \
                  (CSV, LabVIEW LVM, Parquet), not manifests; give the records themselves",
                 r.file.display()
             ),
@@ -105,7 +105,7 @@ pub fn read_manifest(path: &Path) -> Result<Manifest, DataError> {
             None,
             None,
             format!(
-                "key `records[{k}].labels.time_s`: {t} is not a time: give the record's time in \
+                "key `records.{k}.labels.time_s`: {t} is not a time: give the record's time in \
                  seconds, or leave it out"
             ),
         ));

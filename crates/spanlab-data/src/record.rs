@@ -40,20 +40,86 @@ pub struct Record {
     pub channels: Vec<Channel>,
     /// Labels, where known (simulated records; a manifest's for files).
     pub labels: Labels,
-    /// The file's channels that were not read, their unit being neither g nor m/s² (an LVM
-    /// file's force or voltage channel beside its accelerometers), each with the unit its
-    /// file gives; empty for most files.
+    /// The file's columns that were not read as channels, with why: a unit that is neither
+    /// g nor m/s² (an LVM file's force or voltage channel beside its accelerometers), or
+    /// integers in constant steps (a row index, as pandas writes one); empty for most files.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub left_out: Vec<LeftOut>,
 }
 
-/// A channel of a file that was not read: its unit is not an acceleration unit spanlab reads.
+/// A column of a file that was not read as a channel.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LeftOut {
-    /// Its column name.
+    /// Its column name (empty for a file's unnamed first column).
     pub name: String,
-    /// Its unit as the file writes it (`N`, `V`, ...).
-    pub unit: String,
+    /// Its unit as the file writes it (`N`, `V`, ...), where the file gives one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub unit: Option<String>,
+    /// Why it was not read, for messages ("the file gives it in `N`, not in g or m/s2").
+    pub reason: String,
+}
+
+/// Rows a column needs before it can be told a counter ([`is_counter`]): a few samples of a
+/// toy record may count by chance; a record's accelerations over this many never do.
+const COUNTER_MIN_ROWS: usize = 16;
+
+/// Whether `v` counts: integers rising by one constant step (0, 1, 2, ... or 10, 20, ...)
+/// over at least [`COUNTER_MIN_ROWS`] rows, as a row index or a sample counter does and no
+/// accelerometer's samples do.
+fn is_counter(v: &[f64]) -> bool {
+    if v.len() < COUNTER_MIN_ROWS {
+        return false;
+    }
+    let step = v[1] - v[0];
+    step >= 1.0
+        && step.fract() == 0.0
+        && v[0].fract() == 0.0
+        && v.windows(2).all(|w| w[1] - w[0] == step)
+}
+
+/// Takes the counters ([`is_counter`]) out of a reader's columns (the time column stays),
+/// listing them as left out; an unnamed column that is not one is an error.
+fn drop_counters(
+    path: &Path,
+    names: &mut Vec<String>,
+    data: &mut Vec<Vec<f64>>,
+    units: &mut Vec<Unit>,
+    time_col: &mut Option<usize>,
+) -> Result<Vec<LeftOut>, DataError> {
+    let mut left_out = Vec::new();
+    let mut k = 0;
+    while k < names.len() {
+        if Some(k) != *time_col && is_counter(&data[k]) {
+            let v = &data[k];
+            left_out.push(LeftOut {
+                name: names.remove(k),
+                unit: None,
+                reason: format!(
+                    "it counts ({}, {}, {}, ...): a row index, not an acceleration",
+                    v[0], v[1], v[2]
+                ),
+            });
+            data.remove(k);
+            units.remove(k);
+            if let Some(t) = time_col.as_mut().filter(|t| **t > k) {
+                *t -= 1;
+            }
+        } else if names[k].is_empty() {
+            return Err(DataError::at(
+                path,
+                None,
+                None,
+                format!(
+                    "column {} has no name: name every column (an unnamed first column that \
+                     counts 0, 1, 2, ..., as pandas writes its index, is left out)",
+                    k + 1 + left_out.len()
+                ),
+            ));
+        } else {
+            k += 1;
+        }
+    }
+    Ok(left_out)
 }
 
 impl Record {
@@ -101,10 +167,14 @@ impl Record {
                     None,
                     Some(w),
                     format!(
-                        "the file gives this channel in `{}`, not in g or m/s2, so it was not \
-                         read: leave it out of --channel (or the manifest's channels), or fix \
-                         its unit label if it is an acceleration",
-                        l.unit
+                        "this column was not read as a channel ({}): leave it out of \
+                         --channel (or the manifest's channels){}",
+                        l.reason,
+                        if l.unit.is_some() {
+                            ", or fix its unit label if it is an acceleration"
+                        } else {
+                            ""
+                        }
                     ),
                 ));
             }
@@ -249,6 +319,36 @@ pub(crate) fn time_base(
 /// Builds the record from parsed columns: checks values, converts units (`units[i]` is
 /// column i's, unless its name gives one; the time column's entry is not used).
 pub(crate) fn finish(
+    path: &Path,
+    mut names: Vec<String>,
+    mut data: Vec<Vec<f64>>,
+    mut time_col: Option<usize>,
+    lines: &[usize],
+    mut units: Vec<Unit>,
+    opts: &ReadOptions,
+) -> Result<Record, DataError> {
+    let left_out = drop_counters(path, &mut names, &mut data, &mut units, &mut time_col)?;
+    if time_col.is_none()
+        && opts.fs_hz.is_none()
+        && let Some(c) = left_out.first()
+    {
+        return Err(DataError::at(
+            path,
+            None,
+            Some(&c.name),
+            format!(
+                "no time base: this column {}; if it is the time, write it in seconds as a \
+                 `time_s` column, or give the sampling rate with --fs HZ",
+                c.reason.replacen("it counts", "counts", 1)
+            ),
+        ));
+    }
+    let mut record = finish_columns(path, names, data, time_col, lines, units, opts)?;
+    record.left_out = left_out;
+    Ok(record)
+}
+
+fn finish_columns(
     path: &Path,
     names: Vec<String>,
     mut data: Vec<Vec<f64>>,

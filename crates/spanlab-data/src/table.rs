@@ -255,7 +255,6 @@ fn write_table_with_schema(
     path: &Path,
     schema: Option<&str>,
 ) -> Result<(), DataError> {
-    check_table_path(path, "the output")?;
     match FileFormat::of(path) {
         Some(FileFormat::Parquet) => crate::parquet::write_parquet(
             df,
@@ -265,10 +264,14 @@ fn write_table_with_schema(
                 .into_iter()
                 .collect(),
         ),
-        _ => {
+        Some(FileFormat::Csv) => {
             spanlab_io::write_atomic(path, |w| CsvWriter::new(w).include_header(true).finish(df))?;
             Ok(())
         }
+        None => Err(DataError::Table {
+            path: path.to_path_buf(),
+            message: "unknown table format: name the output FILE.parquet or FILE.csv".into(),
+        }),
     }
 }
 

@@ -286,7 +286,10 @@ fn lvm_force_channel_is_left_out_and_named() {
     assert_eq!(names, ["Acceleration_0", "Acceleration_1"]);
     assert_eq!(r.left_out.len(), 1);
     assert_eq!(
-        (r.left_out[0].name.as_str(), r.left_out[0].unit.as_str()),
+        (
+            r.left_out[0].name.as_str(),
+            r.left_out[0].unit.as_deref().unwrap_or("")
+        ),
         ("Force_0", "N")
     );
     assert!((r.channels[1].samples[0] + 0.25 * 9.80665).abs() < 1e-12);
@@ -310,6 +313,90 @@ fn lvm_force_channel_is_left_out_and_named() {
     assert!(
         e.contains("no channel in g or m/s2")
             && e.contains("Force_0 in N, Acceleration_0 in V, Acceleration_1 in furlongs"),
+        "{e}"
+    );
+}
+
+/// A column that counts (a pandas index, unnamed or not, a sample counter in Parquet) is no
+/// acceleration: it is left out and listed with why; an unnamed column that does not count
+/// is still an error, and a counter is never taken for the time.
+#[test]
+fn index_columns_are_left_out_and_named() {
+    let n = 400;
+    let wave = |k: usize| (k as f64 * 0.61).sin() + 0.3 * (k as f64 * 0.2).cos();
+    let csv: String = (0..n)
+        .map(|k| format!("{k},{},{}\n", k as f64 / 100.0, wave(k)))
+        .collect();
+    let plain: String = (0..n)
+        .map(|k| format!("{},{}\n", k as f64 / 100.0, wave(k)))
+        .collect();
+    let want = read_record(
+        &write("plain.csv", format!("time_s,a0\n{plain}").as_bytes()),
+        &ReadOptions::default(),
+    )
+    .expect("plain");
+    for (name, header) in [
+        ("pandas.csv", ",time_s,a0"),
+        ("named.csv", "index,time_s,a0"),
+    ] {
+        let p = write(name, format!("{header}\n{csv}").as_bytes());
+        let r = read_record(&p, &ReadOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(r.channels.len(), 1, "{name}");
+        assert_eq!(r.channels[0].samples, want.channels[0].samples, "{name}");
+        assert_eq!(r.fs_hz, want.fs_hz, "{name}");
+        assert_eq!(r.left_out.len(), 1, "{name}");
+        assert!(r.left_out[0].reason.contains("counts (0, 1, 2"), "{name}");
+    }
+    // A Parquet file with an integer sample counter in steps of 2.
+    let p = write("counter.parquet", b"");
+    let mut df = polars::prelude::DataFrame::new(
+        n,
+        vec![
+            polars::prelude::Column::new(
+                "sample".into(),
+                (0..n as i64).map(|k| 2 * k).collect::<Vec<_>>(),
+            ),
+            polars::prelude::Column::new(
+                "time_s".into(),
+                (0..n).map(|k| k as f64 / 100.0).collect::<Vec<_>>(),
+            ),
+            polars::prelude::Column::new("a0".into(), (0..n).map(wave).collect::<Vec<_>>()),
+        ],
+    )
+    .expect("frame");
+    spanlab_data::table::write_table(&mut df, &p).expect("write");
+    let r = read_record(&p, &ReadOptions::default()).expect("parquet");
+    assert_eq!(r.channels.len(), 1);
+    assert_eq!(r.left_out[0].name, "sample");
+    assert!(
+        r.left_out[0].reason.contains("(0, 2, 4, ...)"),
+        "{:?}",
+        r.left_out
+    );
+    // An unnamed column of samples is still an error; a counter is not the time.
+    let e = err(
+        "unnamed.csv",
+        &format!(
+            ",time_s\n{}",
+            (0..n)
+                .map(|k| format!("{},{}\n", wave(k), k as f64 / 100.0))
+                .collect::<String>()
+        ),
+        &ReadOptions::default(),
+    );
+    assert!(e.contains("column 1 has no name"), "{e}");
+    let e = err(
+        "no-time.csv",
+        &format!(
+            "t_ms,a0\n{}",
+            (0..n)
+                .map(|k| format!("{},{}\n", 10 * k, wave(k)))
+                .collect::<String>()
+        ),
+        &ReadOptions::default(),
+    );
+    assert!(
+        e.contains("no time base") && e.contains("t_ms") && e.contains("(0, 10, 20, ...)"),
         "{e}"
     );
 }

@@ -251,7 +251,8 @@ impl Default for DetectionCriteria {
             structure_damping_range: (0.002, 0.02),
             structure_damping_sigma: std::f64::consts::LN_2,
             // Fitted by `spanlab detection-set datasets/tmd-detection.toml --calibrate` on
-            // the development draw (seed 1, 2000 records).
+            // the development draw (seed 1, 2000 records), before the one-station
+            // `spectrum` rule (`spectrum_min_stations`), and kept.
             calibration_slope: 0.713,
             calibration_offset: 0.553,
             tuning_tolerance: 0.05,

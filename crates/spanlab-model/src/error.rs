@@ -54,12 +54,16 @@ pub enum ModelError {
 impl ModelError {
     /// Shorthand for [`ModelError::InvalidField`].
     pub fn field(key: impl Into<String>, value: impl ToString, reason: impl Into<String>) -> Self {
-        // A number too large or small to print plainly (1e300 has 301 digits) in exponent form.
+        // A float too large or small to print plainly (1e300 has 301 digits) in exponent
+        // form: only a long run of digits with a point or sign, as f64's Display writes one,
+        // not a name or a count of ordinary length.
         let value = value.to_string();
+        let plain_number = value.len() > 24
+            && value
+                .chars()
+                .all(|c| c.is_ascii_digit() || c == '.' || c == '-');
         let value = match value.parse::<f64>() {
-            Ok(x) if x.is_finite() && x != 0.0 && !(1e-5..1e16).contains(&x.abs()) => {
-                format!("{x:e}")
-            }
+            Ok(x) if plain_number && x.is_finite() => format!("{x:e}"),
             _ => value,
         };
         Self::InvalidField {

@@ -569,17 +569,32 @@ impl Scenario {
             // vibration) of over an hour is its key's value, not the step's.
             let crossing = self.crossing_time_s();
             const HOUR_S: f64 = 3600.0;
-            let (key, value) = if !self.crossing() {
-                ("time.duration_s", self.time.duration_s)
+            let (key, value, fix) = if !self.crossing() {
+                (
+                    "time.duration_s",
+                    self.time.duration_s,
+                    "a shorter record or a larger step",
+                )
             } else if crossing > HOUR_S {
-                ("moving_mass.speed_m_per_s", self.moving_mass.speed_m_per_s)
+                (
+                    "moving_mass.speed_m_per_s",
+                    self.moving_mass.speed_m_per_s,
+                    "a faster crossing",
+                )
             } else if self.time.free_vibration_s > HOUR_S {
-                ("time.free_vibration_s", self.time.free_vibration_s)
+                (
+                    "time.free_vibration_s",
+                    self.time.free_vibration_s,
+                    "a shorter free vibration",
+                )
             } else {
-                ("time.dt_s", self.time.dt_s)
+                ("time.dt_s", self.time.dt_s, "a larger step")
             };
             let parts = if self.crossing() {
-                format!(" (the crossing {crossing:.4e} s, then time.free_vibration_s)")
+                format!(
+                    " (the crossing {crossing:.0} s, then time.free_vibration_s = {:?} s)",
+                    self.time.free_vibration_s
+                )
             } else {
                 String::new()
             };
@@ -587,8 +602,8 @@ impl Scenario {
                 key,
                 value,
                 format!(
-                    "{total:.4e} s of record{parts} at time.dt_s = {:?} s is over 5e7 samples: \
-                     use a larger step or a shorter record",
+                    "{total:.0} s of record{parts} at time.dt_s = {:?} s is over 5e7 samples: \
+                     give {fix}",
                     self.time.dt_s
                 ),
             ));
@@ -782,7 +797,7 @@ impl Scenario {
             if f >= nyquist {
                 return Err(ModelError::field(
                     format!("tmds.{j}"),
-                    &t.name,
+                    format!("\"{}\"", t.name),
                     format!(
                         "tuned to {f:.1} Hz, at or above the Nyquist frequency {nyquist:.1} Hz of \
                          time.dt_s = {dt} s: use time.dt_s < {:.3e} s",

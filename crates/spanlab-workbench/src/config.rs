@@ -536,14 +536,16 @@ pub fn load(config: Option<&Path>, sets: &[String]) -> Result<(WorkspaceConfig, 
     Ok((cfg, source))
 }
 
-/// A configuration file's own relative paths (`structure.modes_from`) name files beside it,
-/// not in the working folder; a path given with `--set` stays the command line's.
+/// A configuration file's relative `structure.modes_from` names a file beside it, not in the
+/// working folder (the only such key: `[datasets]` and `[output]` folders stay relative to
+/// the working folder); a path given with `--set` stays the command line's.
 fn resolve_beside(table: &mut toml::Table, config: &Path) {
     let Some(dir) = config.parent().filter(|d| !d.as_os_str().is_empty()) else {
         return;
     };
     if let Some(toml::Value::Table(st)) = table.get_mut("structure")
         && let Some(toml::Value::String(from)) = st.get_mut("modes_from")
+        && !from.is_empty()
         && Path::new(from.as_str()).is_relative()
     {
         *from = dir.join(from.as_str()).to_string_lossy().into_owned();
@@ -554,7 +556,7 @@ fn resolve_beside(table: &mut toml::Table, config: &Path) {
 /// that keys carry their unit.
 fn strict<T: serde::de::DeserializeOwned>(value: toml::Value) -> std::result::Result<T, String> {
     serde_path_to_error::deserialize::<_, T>(value).map_err(|e| {
-        let path = e.path().to_string();
+        let path = spanlab_data::dotted_key(e.path());
         let msg = e.inner().message().trim_end().to_string();
         let hint = if msg.starts_with("invalid type") {
             " (keys carry their unit: _m metres, _kg, _hz, _s, _pa, _n_per_m, _m_per_s; give a bare \

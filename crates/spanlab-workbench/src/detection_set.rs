@@ -356,11 +356,14 @@ impl FieldRanges {
                 return Err(format!("{k} = [{lo}, {hi}]: give 0 < low <= high"));
             }
         }
-        for (k, [lo, _]) in [("ambient_s", self.ambient_s), ("hammer_s", self.hammer_s)] {
+        for (k, [lo, _], field) in [
+            ("ambient_s", self.ambient_s, "ambient records are 60-600 s"),
+            ("hammer_s", self.hammer_s, "hammer tests 10-30 s"),
+        ] {
             if lo < MIN_RECORD_S {
                 return Err(format!(
                     "{k} = [{lo}, ..]: give records of at least {MIN_RECORD_S} s (the spectra \
-                     need two of their 1 s windows; field records are 60-600 s)"
+                     need two analysis windows; in the field, {field})"
                 ));
             }
         }

@@ -11,6 +11,15 @@ use crate::bail;
 use crate::error::Result;
 use crate::log::Log;
 
+/// Whether a file named on the command line is a data set manifest (`.toml`, in any case).
+pub fn is_manifest(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("toml"))
+}
+
+/// Channels beyond which loading a record says that the analysis will be slow.
+const MANY_CHANNELS: usize = 32;
+
 /// The lowest sampling rate a record is analysed at, Hz: a second's window holds 8 samples.
 pub const MIN_RATE_HZ: f64 = 8.0;
 
@@ -74,7 +83,7 @@ pub fn load_records(req: &LoadRequest, log: Log) -> Result<Vec<Record>> {
     };
     let mut files: Vec<(PathBuf, Option<Labels>, Vec<String>)> = Vec::new();
     for f in &req.files {
-        if f.extension().and_then(|e| e.to_str()) == Some("toml") {
+        if is_manifest(f) {
             let m = read_manifest(f)?;
             log.debug(format!(
                 "{}: data set `{}`, {} records",
@@ -96,10 +105,10 @@ pub fn load_records(req: &LoadRequest, log: Log) -> Result<Vec<Record>> {
         let mut rec = read_record(&path, &opts)?;
         for l in &rec.left_out {
             log.info(format!(
-                "{}: channel `{}` not read: its unit `{}` is not g or m/s2",
+                "{}: column `{}` not read as a channel: {}",
                 path.display(),
                 l.name,
-                l.unit
+                l.reason
             ));
         }
         if let TimeBase::Column { jitter, resampled } = rec.time_base {
@@ -120,6 +129,15 @@ pub fn load_records(req: &LoadRequest, log: Log) -> Result<Vec<Record>> {
             req.channels.clone()
         };
         rec.select(&wanted)?;
+        if rec.channels.len() > MANY_CHANNELS {
+            log.info(format!(
+                "{}: {} channels: the modal analysis' cost grows with their number (120 channels \
+                 of 4 s take about a minute and 1.5 GB); name the stations to use with --channel \
+                 (or a manifest's channels)",
+                path.display(),
+                rec.channels.len()
+            ));
+        }
         // The analysis works in windows of a second: a rate of a few hertz is a time column
         // in other units (milliseconds) more often than a record.
         if rec.fs_hz < MIN_RATE_HZ {

@@ -90,8 +90,8 @@ pub fn monitor(cfg: &WorkspaceConfig, req: &MonitorRequest, log: Log) -> Result<
             .find(|r| r.labels.time_s.is_none())
             .map_or_else(String::new, |r| r.source.display().to_string());
         return Err(invalid(format!(
-            "monitor: {} has labels.time_s and {without} has none: give every record of the \
-             manifest its time, or none (then the records are taken in order)",
+            "monitor: {} has labels.time_s and {without} has none: give every record its \
+             time, or none (then the records are taken in order)",
             with.source.display()
         )));
     }
@@ -100,12 +100,7 @@ pub fn monitor(cfg: &WorkspaceConfig, req: &MonitorRequest, log: Log) -> Result<
             let t = |r: &spanlab_data::Record| r.labels.time_s.unwrap_or(f64::NAN);
             t(a).total_cmp(&t(b))
         });
-    } else if !req
-        .load
-        .files
-        .iter()
-        .any(|f| f.extension().is_some_and(|e| e == "toml"))
-    {
+    } else if !req.load.files.iter().any(|f| crate::load::is_manifest(f)) {
         records.sort_by(|a, b| a.source.cmp(&b.source));
     }
     let mut rows = Vec::new();

@@ -479,10 +479,11 @@ pub fn sweep(cfg: &WorkspaceConfig, req: &SweepRequest, log: Log) -> Result<Swee
         if n == 0 {
             bail!("--n 0: give at least 1 case");
         }
-        if sc.grid.is_some() {
+        if let (Some(_), Some(spec)) = (&sc.grid, &req.spec) {
             bail!(
-                "--n {n}: the spec's [grid] fixes the cases (every combination of its values): \
-                 drop --n, or give random draws instead of the grid"
+                "--n {n}: the [grid] of {} fixes the cases (every combination of its values): \
+                 drop --n, or give random draws instead of the grid",
+                spec.display()
             );
         }
         sc.n = n;
@@ -532,7 +533,7 @@ pub fn sweep(cfg: &WorkspaceConfig, req: &SweepRequest, log: Log) -> Result<Swee
         }
     }
     log.info(format!(
-        "{} scenarios ({} rows) in {seconds:.1} s, {:.0} scenarios/s; wrote {} and {}{}",
+        "{} scenarios ({} rows) in {seconds:.1} s, {:.0} scenarios/s; wrote {}, {}{}",
         mine.len(),
         rows.len(),
         mine.len() as f64 / seconds,
@@ -540,7 +541,7 @@ pub fn sweep(cfg: &WorkspaceConfig, req: &SweepRequest, log: Log) -> Result<Swee
         record_part.display(),
         if req.records {
             format!(
-                ", and the records to {}",
+                " and the records in {}",
                 req.out
                     .join("records")
                     .join(format!("shard={shard}"))
