@@ -456,10 +456,34 @@ struct Candidate {
 }
 
 impl DetectionCriteria {
+    /// The `damping` test's log-likelihood ratio at modal damping `xi`: the pair's
+    /// log-normal against the natural modes'. The two log-normals' tails cross again below
+    /// the natural median (the pair's is the wider): there the ratio is held at its least
+    /// value ([`DetectionCriteria::least_damping_llr_at`]), since a mode damped less than
+    /// natural modes is no merged pair (an undamped line read 0.0 % was "damped like one").
     fn damping_llr(&self, xi: f64) -> f64 {
-        let xi = xi.max(1e-4);
+        let xi = xi
+            .max(1e-4)
+            .max(self.least_damping_llr_at().min(self.natural_damping_median));
         log_normal_pdf_ln(xi, self.pair_damping_median, self.pair_damping_sigma)
             - log_normal_pdf_ln(xi, self.natural_damping_median, self.natural_damping_sigma)
+    }
+
+    /// The damping at which the `damping` test's ratio is least: where the derivative of
+    /// ln N(ln ξ; ln m₁, s₁) − ln N(ln ξ; ln m₂, s₂) in ln ξ vanishes,
+    /// ln ξ = (ln m₂ / s₂² − ln m₁ / s₁²) / (1 / s₂² − 1 / s₁²) (0.19 % at the defaults).
+    /// Without such a least point (the natural spread not the narrower): 0, nothing held.
+    fn least_damping_llr_at(&self) -> f64 {
+        let (w1, w2) = (
+            self.pair_damping_sigma.powi(-2),
+            self.natural_damping_sigma.powi(-2),
+        );
+        if w2 <= w1 {
+            return 0.0;
+        }
+        let ln_xi = (self.natural_damping_median.ln() * w2 - self.pair_damping_median.ln() * w1)
+            / (w2 - w1);
+        ln_xi.exp()
     }
 
     fn design_llr(&self, sys: &TwoDof) -> (f64, String) {
@@ -1841,6 +1865,45 @@ mod tests {
         assert_eq!(f(2.5, true, Some(false), 3.0), -3.0);
         assert_eq!(f(-0.4, true, Some(true), 3.0), -3.0);
         assert_eq!(f(-0.4, true, None, 3.0), -3.0);
+    }
+
+    /// The damping test never reads a mode damped less than natural modes as more like a
+    /// pair: non-decreasing in ξ up to the pair's median (a brute scan of the log-normals'
+    /// ratio, computed here from their densities), its least value at the closed form's
+    /// point, and an undamped line as unlike a pair as the least.
+    #[test]
+    fn the_damping_test_rises_with_damping_below_the_pair_median() {
+        let c = super::DetectionCriteria::default();
+        let raw = |xi: f64| {
+            let ln_n = |m: f64, s: f64| {
+                -(xi * s * (2.0 * std::f64::consts::PI).sqrt()).ln()
+                    - (xi / m).ln().powi(2) / (2.0 * s * s)
+            };
+            ln_n(c.pair_damping_median, c.pair_damping_sigma)
+                - ln_n(c.natural_damping_median, c.natural_damping_sigma)
+        };
+        // The raw ratio turns up below its least point (2.08 at 0.01 %, -2.49 at 0.2 %).
+        let grid: Vec<f64> = (0..400).map(|k| 1e-5 * 1.02f64.powi(k)).collect();
+        let (arg, least) = grid
+            .iter()
+            .map(|&x| (x, raw(x)))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .expect("grid");
+        assert!(raw(1e-4) > 0.0 && least < -2.0, "{least}");
+        assert!((arg / c.least_damping_llr_at() - 1.0).abs() < 0.02, "{arg}");
+        let held: Vec<f64> = grid
+            .iter()
+            .filter(|&&x| x <= c.pair_damping_median)
+            .map(|&x| c.damping_llr(x))
+            .collect();
+        assert!(held.windows(2).all(|w| w[1] >= w[0] - 1e-12));
+        assert!(
+            (c.damping_llr(0.0) - least).abs() < 1e-3,
+            "{}",
+            c.damping_llr(0.0)
+        );
+        // Above the least point the test is the log-normals' ratio, unchanged.
+        assert!((c.damping_llr(0.02) - raw(0.02)).abs() < 1e-9);
     }
 
     use super::*;

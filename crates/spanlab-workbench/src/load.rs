@@ -104,10 +104,14 @@ pub fn load_records(req: &LoadRequest, log: Log) -> Result<Vec<Record>> {
     for (path, labels, manifest_channels) in files {
         let mut rec = read_record(&path, &opts)?;
         for l in &rec.left_out {
+            let column = if l.name.is_empty() {
+                "the unnamed first column".to_string()
+            } else {
+                format!("column `{}`", l.name)
+            };
             log.info(format!(
-                "{}: column `{}` not read as a channel: {}",
+                "{}: {column} not read as a channel: {}",
                 path.display(),
-                l.name,
                 l.reason
             ));
         }
