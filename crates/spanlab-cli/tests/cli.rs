@@ -1150,6 +1150,11 @@ fn formats_masses_and_names_are_checked_before_the_work() {
         &["moving_mass.mass_kg", "1e300"],
     );
     assert!(!e.contains("0000000000"), "{e}");
+    let e = fails_naming(
+        &["simulate", "--set", "moving_mass.speed_m_per_s=1e-300"],
+        &["moving_mass.speed_m_per_s", "1e-300", "e300 s"],
+    );
+    assert!(!e.contains("0000000000"), "{e}");
     // A crawl of a crossing (weeks at 1 µm/s) is the speed's fault, not the step's.
     fails_naming(
         &["simulate", "--set", "moving_mass.speed_m_per_s=1e-6"],

@@ -220,6 +220,18 @@ pub(crate) fn parse_csv(path: &Path, text: &str, opts: &ReadOptions) -> Result<R
             let f = unquote(raw);
             let v = number(f, comma).ok_or_else(|| {
                 let f = shown(f);
+                if names[j].is_empty() {
+                    return DataError::at(
+                        path,
+                        Some(lineno),
+                        None,
+                        format!(
+                            "the unnamed first column holds `{f}`, not numbers (a pandas index \
+                             of dates or names?): write the file without it (to_csv(index=False)), \
+                             with the time in seconds as a `time_s` column"
+                        ),
+                    );
+                }
                 DataError::at(
                     path,
                     Some(lineno),

@@ -328,18 +328,43 @@ pub(crate) fn finish(
     opts: &ReadOptions,
 ) -> Result<Record, DataError> {
     let left_out = drop_counters(path, &mut names, &mut data, &mut units, &mut time_col)?;
+    let counted = |c: &LeftOut| {
+        let what = if c.name.is_empty() {
+            "the unnamed first column".to_string()
+        } else {
+            format!("`{}`", c.name)
+        };
+        let counts = c.reason.split(':').next().unwrap_or_default();
+        format!("{what} {}", counts.replacen("it counts", "counts", 1))
+    };
+    // A named counter may be a clock in other units; an unnamed one is pandas' index.
     if time_col.is_none()
         && opts.fs_hz.is_none()
-        && let Some(c) = left_out.first()
+        && let Some(c) = left_out
+            .iter()
+            .find(|c| !c.name.is_empty())
+            .or(left_out.first())
     {
         return Err(DataError::at(
             path,
             None,
-            Some(&c.name),
+            None,
             format!(
-                "no time base: this column {}; if it is the time, write it in seconds as a \
-                 `time_s` column, or give the sampling rate with --fs HZ",
-                c.reason.replacen("it counts", "counts", 1)
+                "no time base: {}, and is not read as a channel; if it is the time, write it \
+                 in seconds as a `time_s` column, or give the sampling rate with --fs HZ",
+                counted(c)
+            ),
+        ));
+    }
+    if names.len() == usize::from(time_col.is_some()) && !left_out.is_empty() {
+        let listed: Vec<String> = left_out.iter().map(counted).collect();
+        return Err(DataError::at(
+            path,
+            None,
+            None,
+            format!(
+                "no channel: {} (row indices, not accelerations): add the acceleration columns",
+                listed.join(", ")
             ),
         ));
     }

@@ -399,6 +399,38 @@ fn index_columns_are_left_out_and_named() {
         e.contains("no time base") && e.contains("t_ms") && e.contains("(0, 10, 20, ...)"),
         "{e}"
     );
+    // A pandas index of dates is named as the unnamed column it is; a file of an index and
+    // a time has no channel, and says why.
+    let e = err(
+        "dates.csv",
+        &format!(
+            ",time_s,a0\n{}",
+            (0..n)
+                .map(|k| format!(
+                    "2024-01-01 00:00:{:02},{},{}\n",
+                    k % 60,
+                    k as f64 / 100.0,
+                    wave(k)
+                ))
+                .collect::<String>()
+        ),
+        &ReadOptions::default(),
+    );
+    assert!(
+        e.contains("unnamed first column") && e.contains("index=False"),
+        "{e}"
+    );
+    let e = err(
+        "index-only.csv",
+        &format!(
+            "n,time_s\n{}",
+            (0..n)
+                .map(|k| format!("{k},{}\n", k as f64 / 100.0))
+                .collect::<String>()
+        ),
+        &ReadOptions::default(),
+    );
+    assert!(e.contains("no channel") && e.contains("`n` counts"), "{e}");
 }
 
 #[test]

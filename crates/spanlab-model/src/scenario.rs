@@ -590,9 +590,18 @@ impl Scenario {
             } else {
                 ("time.dt_s", self.time.dt_s, "a larger step")
             };
+            // Seconds as a reader takes them: plain within reason, else in exponent form.
+            let secs = |x: f64| {
+                if (1e-3..1e9).contains(&x.abs()) {
+                    format!("{x:.1}")
+                } else {
+                    format!("{x:.3e}")
+                }
+            };
             let parts = if self.crossing() {
                 format!(
-                    " (the crossing {crossing:.0} s, then time.free_vibration_s = {:?} s)",
+                    " (the crossing {} s, then time.free_vibration_s = {:?} s)",
+                    secs(crossing),
                     self.time.free_vibration_s
                 )
             } else {
@@ -602,8 +611,9 @@ impl Scenario {
                 key,
                 value,
                 format!(
-                    "{total:.0} s of record{parts} at time.dt_s = {:?} s is over 5e7 samples: \
-                     give {fix}",
+                    "{} s of record{parts} at time.dt_s = {:?} s is over 5e7 samples: give \
+                     {fix}",
+                    secs(total),
                     self.time.dt_s
                 ),
             ));

@@ -574,7 +574,7 @@ fn strict<T: serde::de::DeserializeOwned>(value: toml::Value) -> std::result::Re
         } else {
             hint.to_string()
         };
-        if path == "." || path.is_empty() {
+        if path.is_empty() {
             format!("{msg}{hint}")
         } else {
             format!("key `{path}`: {msg}{hint}")

@@ -105,7 +105,7 @@ pub fn load_records(req: &LoadRequest, log: Log) -> Result<Vec<Record>> {
         let mut rec = read_record(&path, &opts)?;
         for l in &rec.left_out {
             let column = if l.name.is_empty() {
-                "the unnamed first column".to_string()
+                "an unnamed column".to_string()
             } else {
                 format!("column `{}`", l.name)
             };
