@@ -372,12 +372,18 @@ pub fn detection_set(
         "undecided"
     );
     for r in &rep.accuracy {
+        // A group the draw left empty has no accuracy (not 0 %).
+        let accuracy = if r.records == 0 {
+            "-".to_string()
+        } else {
+            format!("{:.1}%", 100.0 * r.correct as f64 / r.records as f64)
+        };
         out!(
-            "{:<40} {:>8} {:>8} {:>8.1}% {:>10}",
+            "{:<40} {:>8} {:>8} {:>9} {:>10}",
             r.group,
             r.records,
             r.correct,
-            100.0 * r.correct as f64 / r.records.max(1) as f64,
+            accuracy,
             r.undecided
         );
     }

@@ -373,6 +373,7 @@ pub(crate) fn finish(
     Ok(record)
 }
 
+/// [`finish`] on the columns left once the counters are out: the time base, then the record.
 fn finish_columns(
     path: &Path,
     names: Vec<String>,
