@@ -1058,6 +1058,27 @@ fn outputs_never_replace_the_configuration_or_the_pipeline() {
         fails_naming(&["run", bad.to_str().expect("utf8"), "--out", o], &[says]);
     }
     assert!(!dir.join("escaped.json").exists());
+    // A figure's time range that holds none of its run's samples names its key.
+    let bad = dir.join("bad.toml");
+    let figure = "[[stage]]\nkind = \"figures\"\n[[stage.figure]]\nkind = \"time-history\"\n\
+                  file = \"t.png\"\ntitle = \"T\"\nt_range_s = [100.0, 200.0]\npanels = [{ title = \
+                  \"P\", runs = [\"a\"], channel = \"L1\" }]\n";
+    std::fs::write(
+        &bad,
+        body.replace(
+            "[[stage]]\nkind = \"log\"",
+            &format!("{figure}[[stage]]\nkind = \"log\""),
+        ),
+    )
+    .expect("pipeline");
+    fails_naming(
+        &["run", bad.to_str().expect("utf8"), "--out", o],
+        &[
+            "figure `T`",
+            "t_range_s = [100, 200]",
+            "holds none of its samples",
+        ],
+    );
     // A simulate stage's `set` and a features stage's format, named before stage 1 runs.
     let analyze = "[[stage]]\nkind = \"analyze\"\n";
     for (stage, says) in [

@@ -78,6 +78,20 @@ fn lines(runs: &[Run], spec: &FigureSpec, f_max_hz: f64) -> Result<Figure> {
             }
         }
         markers.dedup_by(|a, b| (a.0 - b.0).abs() < 1e-9);
+        // A time range that holds none of the panel's samples is the spec's key to fix.
+        if let (Some([a, b]), false) = (spec.t_range_s, spec.kind == FigureKind::Psd) {
+            let xs = || series.iter().flat_map(|s| s.x.iter().copied());
+            if !xs().any(|x| (a..=b).contains(&x)) {
+                let (lo, hi) = xs().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| {
+                    (l.min(x), h.max(x))
+                });
+                return Err(invalid(format!(
+                    "figure `{}`, panel `{}`: t_range_s = [{a}, {b}] holds none of its samples \
+                     (its runs span {lo:.2}-{hi:.2} s): give a range within them",
+                    spec.title, p.title
+                )));
+            }
+        }
         let (x_label, y_label) = match spec.kind {
             FigureKind::TimeHistory => ("time [s]", "acceleration [m/s²]"),
             FigureKind::Psd => ("frequency [Hz]", "PSD [dB re 1 (m/s²)²/Hz]"),
