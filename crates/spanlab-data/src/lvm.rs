@@ -191,8 +191,9 @@ fn is_time_column(name: &str, index: usize) -> bool {
             && (name.eq_ignore_ascii_case("time") || name.eq_ignore_ascii_case("time_s")))
 }
 
-/// The columns read: their indices in the row (`keep`), names (`time_s` for the X column), units, the channels left out for their unit, and further `X_Value` columns
-/// (LabVIEW's `X_Columns Multi`: one per channel), which must repeat the first.
+/// The columns read: their indices in the row (`keep`), names (`time_s` for the X column),
+/// units, the channels left out for their unit, and further `X_Value` columns (LabVIEW's
+/// `X_Columns Multi`: one per channel), which must repeat the first.
 struct Columns {
     keep: Vec<usize>,
     names: Vec<String>,

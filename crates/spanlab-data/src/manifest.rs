@@ -44,6 +44,13 @@ pub struct ManifestRecord {
     pub labels: Labels,
 }
 
+/// Whether `path` names a data set manifest: a `.toml` file (in any case), as a record list
+/// and a command line tell manifests from records.
+pub fn is_manifest(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("toml"))
+}
+
 /// Reads a manifest; record paths come back resolved against its folder.
 pub fn read_manifest(path: &Path) -> Result<Manifest, DataError> {
     let text = std::fs::read_to_string(path).map_err(|source| DataError::Io {
@@ -70,11 +77,12 @@ pub fn read_manifest(path: &Path) -> Result<Manifest, DataError> {
             };
             DataError::at(path, None, None, format!("{msg}: fix the manifest"))
         })?;
-    if let Some((k, r)) = m.records.iter().enumerate().find(|(_, r)| {
-        r.file
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("toml"))
-    }) {
+    if let Some((k, r)) = m
+        .records
+        .iter()
+        .enumerate()
+        .find(|(_, r)| is_manifest(&r.file))
+    {
         return Err(DataError::at(
             path,
             None,

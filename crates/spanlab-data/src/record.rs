@@ -78,27 +78,29 @@ fn is_counter(v: &[f64]) -> bool {
 }
 
 /// Takes the counters ([`is_counter`]) out of a reader's columns (the time column stays),
-/// listing them as left out; an unnamed column that is not one is an error.
+/// listing them as left out, each with how it counts (`counts (0, 1, 2, ...)`, for the
+/// messages that name it); an unnamed column that is not one is an error.
 fn drop_counters(
     path: &Path,
     names: &mut Vec<String>,
     data: &mut Vec<Vec<f64>>,
     units: &mut Vec<Unit>,
     time_col: &mut Option<usize>,
-) -> Result<Vec<LeftOut>, DataError> {
+) -> Result<Vec<(LeftOut, String)>, DataError> {
     let mut left_out = Vec::new();
     let mut k = 0;
     while k < names.len() {
         if Some(k) != *time_col && is_counter(&data[k]) {
             let v = &data[k];
-            left_out.push(LeftOut {
-                name: names.remove(k),
-                unit: None,
-                reason: format!(
-                    "it counts ({}, {}, {}, ...): a row index, not an acceleration",
-                    v[0], v[1], v[2]
-                ),
-            });
+            let counts = format!("counts ({}, {}, {}, ...)", v[0], v[1], v[2]);
+            left_out.push((
+                LeftOut {
+                    name: names.remove(k),
+                    unit: None,
+                    reason: format!("it {counts}: a row index, not an acceleration"),
+                },
+                counts,
+            ));
             data.remove(k);
             units.remove(k);
             if let Some(t) = time_col.as_mut().filter(|t| **t > k) {
@@ -328,21 +330,19 @@ pub(crate) fn finish(
     opts: &ReadOptions,
 ) -> Result<Record, DataError> {
     let left_out = drop_counters(path, &mut names, &mut data, &mut units, &mut time_col)?;
-    let counted = |c: &LeftOut| {
-        let what = if c.name.is_empty() {
-            "the unnamed first column".to_string()
+    let counted = |(c, counts): &(LeftOut, String)| {
+        if c.name.is_empty() {
+            format!("the unnamed first column {counts}")
         } else {
-            format!("`{}`", c.name)
-        };
-        let counts = c.reason.split(':').next().unwrap_or_default();
-        format!("{what} {}", counts.replacen("it counts", "counts", 1))
+            format!("`{}` {counts}", c.name)
+        }
     };
     // A named counter may be a clock in other units; an unnamed one is pandas' index.
     if time_col.is_none()
         && opts.fs_hz.is_none()
         && let Some(c) = left_out
             .iter()
-            .find(|c| !c.name.is_empty())
+            .find(|(c, _)| !c.name.is_empty())
             .or(left_out.first())
     {
         return Err(DataError::at(
@@ -369,7 +369,7 @@ pub(crate) fn finish(
         ));
     }
     let mut record = finish_columns(path, names, data, time_col, lines, units, opts)?;
-    record.left_out = left_out;
+    record.left_out = left_out.into_iter().map(|(c, _)| c).collect();
     Ok(record)
 }
 

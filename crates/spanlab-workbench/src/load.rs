@@ -11,12 +11,6 @@ use crate::bail;
 use crate::error::Result;
 use crate::log::Log;
 
-/// Whether a file named on the command line is a data set manifest (`.toml`, in any case).
-pub fn is_manifest(path: &Path) -> bool {
-    path.extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("toml"))
-}
-
 /// Channels beyond which loading a record says that the analysis will be slow.
 const MANY_CHANNELS: usize = 32;
 
@@ -83,7 +77,7 @@ pub fn load_records(req: &LoadRequest, log: Log) -> Result<Vec<Record>> {
     };
     let mut files: Vec<(PathBuf, Option<Labels>, Vec<String>)> = Vec::new();
     for f in &req.files {
-        if is_manifest(f) {
+        if spanlab_data::manifest::is_manifest(f) {
             let m = read_manifest(f)?;
             log.debug(format!(
                 "{}: data set `{}`, {} records",

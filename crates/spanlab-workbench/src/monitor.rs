@@ -100,7 +100,12 @@ pub fn monitor(cfg: &WorkspaceConfig, req: &MonitorRequest, log: Log) -> Result<
             let t = |r: &spanlab_data::Record| r.labels.time_s.unwrap_or(f64::NAN);
             t(a).total_cmp(&t(b))
         });
-    } else if !req.load.files.iter().any(|f| crate::load::is_manifest(f)) {
+    } else if !req
+        .load
+        .files
+        .iter()
+        .any(|f| spanlab_data::manifest::is_manifest(f))
+    {
         records.sort_by(|a, b| a.source.cmp(&b.source));
     }
     let mut rows = Vec::new();
