@@ -232,6 +232,7 @@ fn the_calibration_fit_recovers_a_known_logistic() {
                 prior_f0_hz: None,
                 evidence: Vec::new(),
                 spectrum_bound: None,
+                response_over_noise_db: None,
             }
         })
         .collect();
@@ -491,6 +492,67 @@ fn light_tuned_tmds_whose_pair_merges_are_found_on_ambient_records_by_their_spec
     assert!(
         false_alarms <= 1,
         "{false_alarms} of 12 bare spans called TMDs"
+    );
+}
+
+#[test]
+fn light_detuned_tmds_on_long_ambient_records_are_fitted_on_longer_segments() {
+    // Long ambient records (400-600 s) of low spans (f1 3-5 Hz), 2-3 stations, 16 with a
+    // light TMD (μ 0.5-2 %) tuned 8-12 % above its optimum and damped 0.3-0.5 times it, and
+    // 16 bare. The lone mode's peak is narrower than the two cells of the records' spectrum
+    // (16 s segments) the merged-pair test needs; on longer segments the TMD's own lightly
+    // damped mode shapes it. Seed 8: not a draw anything was tuned on.
+    let mut spec = development_spec(8);
+    let r = &mut spec.ranges;
+    r.excitation_weights = [1.0, 0.0, 0.0];
+    r.stations = vec![2, 3];
+    r.f1_hz = [3.0, 5.0];
+    r.ambient_s = [400.0, 600.0];
+    r.mass_ratio = [0.005, 0.02];
+    r.tuning = [1.08, 1.12];
+    r.damping_over_optimal = [0.3, 0.5];
+    r.as_built_fraction = 0.0;
+    r.close_mode_fraction = 0.0;
+    r.tmd_fraction = 1.0;
+    let cfg = WorkspaceConfig::default();
+    let tmds = spec.evaluate(&cfg, 16).expect("draw");
+    spec.ranges.tmd_fraction = 0.0;
+    let bare = spec.evaluate(&cfg, 16).expect("draw");
+    let finer = |o: &&Outcome| {
+        o.evidence
+            .iter()
+            .any(|e| e.test == "merged-pair" && e.llr > 0.0 && e.says.contains(" s segments"))
+    };
+    let mut errors: Vec<f64> = tmds
+        .iter()
+        .filter(found)
+        .filter(finer)
+        .filter_map(|o| Some((o.f_tmd_hz? / o.truth?.f_tmd_hz - 1.0).abs()))
+        .collect();
+    errors.sort_by(f64::total_cmp);
+    let hits = tmds.iter().filter(found).count();
+    let false_alarms = bare.iter().filter(found).count();
+    eprintln!(
+        "{hits} of 16 light detuned TMDs found, {} by the spectrum test on longer segments \
+         (f_t errors {errors:.3?}); {false_alarms} of 16 bare spans called TMDs",
+        errors.len()
+    );
+    // Fitted on the records' own spectrum only (`merged_finer_max_factor` 1), 1 of the 16
+    // is found; with the longer segments 10, 9 of them by those, f_t within 1 %.
+    assert!(
+        errors.len() >= 6,
+        "{} found on longer segments",
+        errors.len()
+    );
+    assert!(
+        errors[errors.len() / 2] <= 0.03,
+        "median f_t error {:.3}",
+        errors[errors.len() / 2]
+    );
+    assert!(hits >= 7, "{hits} of 16 found");
+    assert!(
+        false_alarms <= 1,
+        "{false_alarms} of 16 bare spans called TMDs"
     );
 }
 

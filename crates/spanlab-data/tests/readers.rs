@@ -609,7 +609,7 @@ fn errors_name_the_line_whatever_the_line_ends_and_blank_lines() {
     assert!(e.contains("line 5") && e.contains("repeats"), "{e}");
     // A row of empty fields is a row, refused, not skipped.
     let e = err(
-        "empty.csv",
+        "empty-fields.csv",
         "time_s,a\n0,1\n,\n0.02,3\n",
         &ReadOptions::default(),
     );

@@ -162,6 +162,13 @@ pub struct DetectionCriteria {
     /// Fewest resolution cells across the fitted single mode's half-power band (2ξf): a
     /// narrower peak is the window's shape.
     pub merged_min_cells: f64,
+    /// On a stationary record whose spectrum's cells are too coarse for the lone mode's
+    /// peak, the test is fitted again on spectra of segments 2, 4, … up to this many times
+    /// longer (fewer averaged, each line weighing less), while the record holds at least
+    /// [`DetectionCriteria::merged_finer_min_segments`] of them. 1: no refit.
+    pub merged_finer_max_factor: usize,
+    /// Fewest half-overlapping segments a finer spectrum averages.
+    pub merged_finer_min_segments: usize,
     /// The fitted pair's structure lies within this ratio of the mode's frequency.
     pub merged_structure_ratio: f64,
     /// μ range of the fitted pair.
@@ -265,6 +272,8 @@ impl Default for DetectionCriteria {
             merged_band_ratio: 1.3,
             merged_min_lines: 8,
             merged_min_cells: 2.0,
+            merged_finer_max_factor: 4,
+            merged_finer_min_segments: 8,
             merged_structure_ratio: 1.1,
             merged_mass_ratio_range: (0.003, 0.15),
             merged_tuning_range: (0.8, 1.2),
@@ -1328,6 +1337,9 @@ fn drifting_comb(modes: &[Mode], stations: usize, c: &DetectionCriteria) -> Opti
 struct MergedTest {
     fit: MergedPairFit,
     llr: f64,
+    /// The segment length of the finer spectrum it was fitted on, s (None: the record's
+    /// own spectrum).
+    finer_segment_s: Option<f64>,
 }
 
 /// The merged-pair test about the lone mode `m` of `modes`, over the lines between its
@@ -1357,7 +1369,71 @@ fn merged_test(
     Ok(MergedTest {
         fit,
         llr: c.merged_llr(&fit),
+        finer_segment_s: None,
     })
+}
+
+/// The merged-pair test about the lone mode `m` of a stationary record on spectra of its
+/// `signals` with segments 2, 4, … (up to `c.merged_finer_max_factor`) times those of
+/// `display`, each averaging at least `c.merged_finer_min_segments` half-overlapping
+/// segments: the first that does not decline [`Decline::NarrowPeak`], else the last
+/// decline. None when no finer spectrum fits in the record.
+fn finer_merged_test(
+    display: &SingularSpectrum,
+    signals: StructureSignals<'_>,
+    band_hz: (f64, f64),
+    modes: &[Mode],
+    m: &Mode,
+    stations: usize,
+    c: &DetectionCriteria,
+) -> Option<Result<MergedTest, Decline>> {
+    let n = signals.channels.first().map_or(0, |x| x.len());
+    let fs = signals.fs_hz;
+    // The display spectrum's segment, 1 / its resolution, in the signals' samples (the
+    // modal analysis may have decimated its channels).
+    let base = (fs / display.resolution_hz).round() as usize;
+    let mut last = None;
+    let mut factor = 2;
+    while factor <= c.merged_finer_max_factor {
+        let nperseg = base * factor;
+        if n < (c.merged_finer_min_segments + 1) * nperseg / 2 {
+            break;
+        }
+        let spectrum = spanlab_modal::fdd::singular_spectrum(
+            signals.channels,
+            fs,
+            &spanlab_modal::FddOptions {
+                segment_s: Some(nperseg as f64 / fs),
+                ..spanlab_modal::FddOptions::default()
+            },
+            spanlab_modal::fdd::SpectrumPlan {
+                segments: c.merged_finer_min_segments,
+                longest: None,
+                padding: 1,
+                max_segments: Some(spanlab_modal::fdd::DISPLAY_MAX_SEGMENTS),
+                smooth_band_hz: None,
+            },
+        )
+        .ok()?;
+        let t = merged_test(
+            &spectrum,
+            Excitation::Ambient,
+            band_hz,
+            modes,
+            m,
+            stations,
+            c,
+        );
+        if !matches!(t, Err(Decline::NarrowPeak)) {
+            return Some(t.map(|t| MergedTest {
+                finer_segment_s: Some(nperseg as f64 / fs),
+                ..t
+            }));
+        }
+        last = Some(t);
+        factor *= 2;
+    }
+    last
 }
 
 fn detect_on_modes(
@@ -1472,6 +1548,19 @@ fn detect_on_modes(
                 c,
             )
         });
+    // A stationary record's display spectrum averages many short segments; a lone mode's
+    // peak narrower than its cells is fitted again on longer segments.
+    let attempt = match (attempt, lone, signals) {
+        (Some(Err(Decline::NarrowPeak)), Some(m), Some(sig))
+            if modal.excitation == Excitation::Ambient && stations >= 2 =>
+        {
+            Some(
+                finer_merged_test(&modal.spectrum, sig, modal.band_hz, &usable, m, stations, c)
+                    .unwrap_or(Err(Decline::NarrowPeak)),
+            )
+        }
+        (a, ..) => a,
+    };
     let tested = attempt.and_then(Result::ok);
     // Why the test declined, when it ran and did.
     let declined = attempt.and_then(Result::err);
@@ -1556,9 +1645,16 @@ fn detect_on_modes(
             // The lone mode's own share: its damping, capped, less the penalty.
             llr: lone_base.unwrap_or(llr),
             says: format!(
-                "no pair; the most damped mode, {:.2} Hz at {:.2} %, read as a merged pair",
+                "no pair; the most damped mode, {:.2} Hz at {:.2} %, read as a merged pair{}",
                 m.frequency_hz,
-                100.0 * m.damping_ratio.unwrap_or(0.0)
+                100.0 * m.damping_ratio.unwrap_or(0.0),
+                match (declined, merged_spectrum) {
+                    (Some(d), _) => format!("; its spectrum not fitted: {}", d.text()),
+                    (None, None) => "; its spectrum not fitted: no stationary or free-decay \
+                                     spectrum"
+                        .into(),
+                    _ => String::new(),
+                }
             ),
         });
         if let (Some(t), Some(fit_mac)) = (ceiling_llr, fit_mac) {
@@ -1591,14 +1687,22 @@ fn detect_on_modes(
             });
         }
         let centre_hz = m.frequency_hz;
-        if let Some(MergedTest { fit: f, llr: t }) = tested {
+        if let Some(MergedTest {
+            fit: f,
+            llr: t,
+            finer_segment_s,
+        }) = tested
+        {
             evidence.push(Evidence {
                 test: "merged-pair",
                 llr: t,
                 says: format!(
-                    "the spectrum about {centre_hz:.2} Hz over {} lines (Gamma shape {:.1}): a merged pair (f_s {:.2} Hz, \
+                    "the spectrum about {centre_hz:.2} Hz{} over {} lines (Gamma shape {:.1}): a merged pair (f_s {:.2} Hz, \
                      f_t {:.2} Hz, μ {:.4}, ξ_t {:.1} %) fits better than one mode ({:.2} Hz, \
                      {:.2} %) by {:.1} in log-likelihood less the Schwarz penalty{}",
+                    finer_segment_s.map_or(String::new(), |s| format!(
+                        " (on {s:.0} s segments: the record's spectrum is too coarse for its peak)"
+                    )),
                     f.lines,
                     f.degrees,
                     f.sys.f_structure_hz,
@@ -1647,7 +1751,7 @@ fn detect_on_modes(
                 ..TmdDecision::undecided(String::new(), evidence)
             };
         }
-        if let Some(MergedTest { fit: f, llr: t }) = tested
+        if let Some(MergedTest { fit: f, llr: t, .. }) = tested
             && p >= 0.5
             && let Some(poles) = f.sys.poles()
         {

@@ -33,7 +33,7 @@ use crate::analyze::{measured_run, run_identify};
 use crate::config::WorkspaceConfig;
 use crate::detectability::{SpectrumBound, expected_spectrum_bound};
 use crate::error::{Result, invalid};
-use crate::sweep::measure;
+use crate::sweep::{measure, measure_channels, simulate_channels};
 
 /// The spec: how many records, and the field's ranges they are drawn over (every other key
 /// of the file; an unknown key is an error).
@@ -218,6 +218,44 @@ pub struct Outcome {
     /// On an ambient record, the `merged-pair` test on its expected spectrum
     /// ([`crate::detectability`]): what the spectrum's shape could tell at best.
     pub spectrum_bound: Option<SpectrumBound>,
+    /// The structure's response over the sensors' noise about its bare first mode, dB
+    /// ([`response_over_noise_db`]; truth the detector does not see). None where no station
+    /// has a record long enough for one 4 s segment.
+    pub response_over_noise_db: Option<f64>,
+}
+
+/// The band about the bare first mode f1 that [`response_over_noise_db`] measures in:
+/// f1 / 1.3 to 1.3 f1 (a TMD's pair and its merged plateau lie inside it).
+pub const RESPONSE_BAND_RATIO: f64 = 1.3;
+
+/// How far a record's structure moves above its sensors' noise where a TMD would act: the
+/// best station's power of the true acceleration (before the sensor; Welch, Hann, 4 s
+/// segments overlapping by half) in f1 / [`RESPONSE_BAND_RATIO`] to f1 ×
+/// [`RESPONSE_BAND_RATIO`], over the sensor noise's power in that band (its density times
+/// the band's width), in dB. A tuned TMD lowers it (that is its purpose): a heavy, well
+/// damped TMD under the spec's forces can put the structure's response under the noise,
+/// where no test on the record can see the TMD. The TMD masses' own channels are not
+/// stations and are left out.
+pub fn response_over_noise_db(
+    channels: &[spanlab_model::Channel],
+    fs_sim_hz: f64,
+    sensor: &SensorModel,
+    f1_hz: f64,
+) -> Option<f64> {
+    let nperseg = (4.0 * fs_sim_hz).round() as usize;
+    let (lo, hi) = (f1_hz / RESPONSE_BAND_RATIO, f1_hz * RESPONSE_BAND_RATIO);
+    let noise = sensor.noise_psd_m2_per_s4_per_hz() * (hi - lo);
+    let cfg = spanlab_signal::WelchConfig {
+        nperseg,
+        ..spanlab_signal::WelchConfig::default()
+    };
+    channels
+        .iter()
+        .filter(|c| c.on_structure() && c.samples.len() >= nperseg)
+        .filter_map(|c| spanlab_signal::welch(&c.samples, fs_sim_hz, &cfg).ok())
+        .map(|s| spanlab_signal::energy::band_power(&s, lo, hi))
+        .max_by(f64::total_cmp)
+        .map(|p| 10.0 * (p / noise).log10())
 }
 
 fn uniform(rng: &mut ChaCha8Rng, [lo, hi]: [f64; 2]) -> f64 {
@@ -748,7 +786,11 @@ pub fn case_record(case: &Case) -> Result<spanlab_data::Record> {
 
 /// Simulates, measures and decides one case, blind or with its prior.
 pub fn decide_case(cfg: &WorkspaceConfig, case: &Case) -> Result<Outcome> {
-    let record = case_record(case)?;
+    let channels = simulate_channels(&case.scenario)?;
+    let fs_sim_hz = 1.0 / case.scenario.time.dt_s;
+    let response_over_noise_db =
+        response_over_noise_db(&channels, fs_sim_hz, &case.sensor, case.f1_hz);
+    let record = measure_channels(&case.id, channels, fs_sim_hz, &case.labels(), &case.sensor)?;
     let ident = run_identify(
         cfg,
         case.prior_f0_hz,
@@ -780,6 +822,7 @@ pub fn decide_case(cfg: &WorkspaceConfig, case: &Case) -> Result<Outcome> {
         prior_f0_hz: case.prior_f0_hz,
         evidence: d.evidence,
         spectrum_bound,
+        response_over_noise_db,
     })
 }
 
@@ -880,7 +923,8 @@ pub struct DetectionReport {
     pub records: usize,
     /// Calibration used (a, b).
     pub calibration: (f64, f64),
-    /// Accuracy by family.
+    /// Accuracy by family, by station count, and (TMD and bare records with 2-3 stations)
+    /// by [`Outcome::response_over_noise_db`].
     pub accuracy: Vec<AccuracyRow>,
     /// Expected calibration error over 10 bins.
     pub expected_calibration_error: f64,
@@ -903,6 +947,13 @@ fn median(mut v: Vec<f64>) -> Option<f64> {
     v.sort_by(f64::total_cmp);
     Some(v[v.len() / 2])
 }
+
+/// The report's classes of [`Outcome::response_over_noise_db`]: name, from, to (dB).
+const RESPONSE_CLASSES_DB: [(&str, f64, f64); 3] = [
+    ("< 0 dB", f64::NEG_INFINITY, 0.0),
+    ("0-10 dB", 0.0, 10.0),
+    (">= 10 dB", 10.0, f64::INFINITY),
+];
 
 /// The TMD families the report's rows are by (`bare`: no TMD), as [`Family::tmd`] names them.
 const TMD_FAMILIES: [&str; 5] = ["light", "optimal", "detuned", "as-built", "bare"];
@@ -948,6 +999,23 @@ pub fn report(outcomes: &[Outcome], (a, b): (f64, f64)) -> DetectionReport {
             format!("{n} station{}", if n > 1 { "s" } else { "" }),
             Box::new(move |o| o.family.stations == n),
         ));
+    }
+    // By how far the structure moves above the sensors' noise about f1 (truth the detector
+    // does not see): where a TMD's own work puts the response under the noise.
+    for label in [true, false] {
+        for (name, lo, hi) in RESPONSE_CLASSES_DB {
+            groups.push((
+                format!(
+                    "{}, response {name}, 2-3 stations",
+                    if label { "TMD" } else { "bare" }
+                ),
+                Box::new(move |o| {
+                    o.label == label
+                        && o.family.stations >= 2
+                        && o.response_over_noise_db.is_some_and(|r| r >= lo && r < hi)
+                }),
+            ));
+        }
     }
     let accuracy = groups
         .iter()

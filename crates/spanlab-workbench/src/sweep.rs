@@ -23,7 +23,7 @@ use serde_json::{Value, json};
 use spanlab_data::Record;
 use spanlab_data::table::{write_channel_features, write_record_features};
 use spanlab_identify::{FeatureRow, RecordFeatures};
-use spanlab_model::{Labels, ResponseFields, Scenario, SolverOptions, simulate};
+use spanlab_model::{Channel, Labels, ResponseFields, Scenario, SolverOptions, simulate};
 use spanlab_signal::{SensorModel, noise_stream};
 
 use crate::analysis::{analyse, identify, identify_config};
@@ -237,7 +237,14 @@ pub fn measure(
     labels: &Labels,
     sensor: &SensorModel,
 ) -> Result<Record> {
-    // Only the channels are measured: the response's other series are not formed.
+    let channels = simulate_channels(scenario)?;
+    measure_channels(id, channels, 1.0 / scenario.time.dt_s, labels, sensor)
+}
+
+/// A scenario's channels as they move: the true accelerations (m/s²) at its stations and
+/// TMD masses, sampled every `scenario.time.dt_s`, before any sensor.
+pub fn simulate_channels(scenario: &Scenario) -> Result<Vec<Channel>> {
+    // Only the channels are formed: the response's other series are not.
     let r = simulate(
         scenario,
         &SolverOptions {
@@ -245,7 +252,18 @@ pub fn measure(
             ..SolverOptions::default()
         },
     )?;
-    let fs_sim = 1.0 / scenario.time.dt_s;
+    Ok(r.channels())
+}
+
+/// The record `sensor` makes of true `channels` sampled at `fs_sim_hz` ([`measure`]'s second
+/// half).
+pub fn measure_channels(
+    id: &str,
+    channels: Vec<Channel>,
+    fs_sim: f64,
+    labels: &Labels,
+    sensor: &SensorModel,
+) -> Result<Record> {
     let description = format!(
         "model: {} ug/sqrt(Hz), {} bit over +-{} g, {} Hz",
         sensor.noise_density_g_per_sqrt_hz * 1e6,
@@ -253,8 +271,7 @@ pub fn measure(
         sensor.range_g,
         sensor.sample_rate_hz
     );
-    let channels = r
-        .channels()
+    let channels = channels
         .into_iter()
         .map(|mut c| {
             c.samples = sensor.measure(&c.samples, fs_sim, noise_stream(id, &c.name))?;
