@@ -3,6 +3,12 @@
 //! [`spanlab_identify::fitted_spectrum`], at the measured level), and the pair's two
 //! frequencies and the TMD's f_t (the structure's anti-resonance) marked. A framed 2D view
 //! of its own, as the stabilisation diagram is.
+//!
+//! The PSDs are drawn at a resolution of a tenth of the pair's split where the record holds
+//! [`VIEW_MIN_SEGMENTS`] half-overlapping segments of that length, never coarser than the
+//! channels' analysis PSD (`analysis.psd_segment_s`): a low span's pair, 0.4 Hz apart, would
+//! otherwise be two or three lines of a 4 s segment's spectrum, and the fitted curve's notch
+//! at f_t would stand over nothing the record shows.
 
 use rerun::{Color, LineStrips2D, Points2D, RecordingStream};
 use spanlab_identify::{ChannelAnalysis, TmdDecision, fitted_spectrum};
@@ -12,6 +18,38 @@ use crate::{RerunError, palette};
 
 /// The PSD's range shown below the stations' peak, dB.
 const RANGE_DB: f64 = 45.0;
+
+/// Resolution cells the view asks for across the pair's split f₊ − f₋.
+const VIEW_CELLS_PER_SPLIT: f64 = 10.0;
+
+/// Fewest half-overlapping Welch segments a finer view PSD averages.
+pub const VIEW_MIN_SEGMENTS: usize = 8;
+
+/// The PSD of `a` the view draws for a pair split by `split_hz`: its analysis PSD, or a
+/// Welch PSD (Hann, half-overlapping, power-of-two segments) of the record's samples whose
+/// cells are at most `split_hz` / [`VIEW_CELLS_PER_SPLIT`] wide, where the record holds
+/// [`VIEW_MIN_SEGMENTS`] such segments and they are finer than the analysis PSD's.
+fn view_psd(a: &ChannelAnalysis, split_hz: f64) -> std::borrow::Cow<'_, spanlab_signal::Spectrum> {
+    let coarse = std::borrow::Cow::Borrowed(&a.psd);
+    let analysis_df = a.psd.df_hz();
+    let wanted = split_hz / VIEW_CELLS_PER_SPLIT;
+    if !(wanted > 0.0 && a.fs_hz > 0.0) || analysis_df <= wanted {
+        return coarse;
+    }
+    let longest = 2 * a.samples.len() / (VIEW_MIN_SEGMENTS + 1);
+    let mut nperseg = ((a.fs_hz / wanted).ceil() as usize).next_power_of_two();
+    while nperseg > longest && nperseg > 1 {
+        nperseg /= 2;
+    }
+    if a.fs_hz / nperseg as f64 >= analysis_df {
+        return coarse;
+    }
+    let cfg = spanlab_signal::WelchConfig {
+        nperseg,
+        ..spanlab_signal::WelchConfig::default()
+    };
+    spanlab_signal::welch(&a.samples, a.fs_hz, &cfg).map_or(coarse, std::borrow::Cow::Owned)
+}
 
 /// Logs the pair of `d` on the PSDs of the structure's `stations` under
 /// `{prefix}/identification/spectrum/{frame, ticks, psd/{channel}, two_dof, pair, labels}`
@@ -24,25 +62,28 @@ pub fn log_pair_spectrum(
     stations: &[&ChannelAnalysis],
     d: &TmdDecision,
 ) -> Result<bool, RerunError> {
-    let (Some(sys), Some((f_lo, f_hi)), Some(first)) = (d.system(), d.pair_hz, stations.first())
+    let (Some(sys), Some((f_lo, f_hi)), false) = (d.system(), d.pair_hz, stations.is_empty())
     else {
         return Ok(false);
     };
     let band = (0.6 * f_lo, 1.5 * f_hi);
-    let lines: Vec<usize> = (0..first.psd.freqs_hz.len())
-        .filter(|&k| (band.0..=band.1).contains(&first.psd.freqs_hz[k]))
+    let psds: Vec<_> = stations.iter().map(|a| view_psd(a, f_hi - f_lo)).collect();
+    let first_psd = &psds[0];
+    let lines: Vec<usize> = (0..first_psd.freqs_hz.len())
+        .filter(|&k| (band.0..=band.1).contains(&first_psd.freqs_hz[k]))
         .collect();
     if lines.len() < 2 {
         return Ok(false);
     }
-    let freqs: Vec<f64> = lines.iter().map(|&k| first.psd.freqs_hz[k]).collect();
+    let freqs: Vec<f64> = lines.iter().map(|&k| first_psd.freqs_hz[k]).collect();
     // The stations' mean PSD carries the fitted curve's level (the stations share the
     // Welch set-up, so their lines are the same).
     let shown: Vec<(&str, Vec<f64>)> = stations
         .iter()
-        .filter(|a| a.psd.freqs_hz.len() == first.psd.freqs_hz.len())
-        .map(|a| {
-            let values = lines.iter().map(|&k| a.psd.values[k]).collect();
+        .zip(&psds)
+        .filter(|(_, p)| p.freqs_hz.len() == first_psd.freqs_hz.len())
+        .map(|(a, p)| {
+            let values = lines.iter().map(|&k| p.values[k]).collect();
             (a.name.as_str(), values)
         })
         .collect();
@@ -145,4 +186,68 @@ pub fn log_pair_spectrum(
 fn dim(c: Color) -> Color {
     let [r, g, b, _] = c.to_array();
     Color::from_unmultiplied_rgba(r, g, b, 170)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use spanlab_identify::AnalysisConfig;
+
+    /// Two tones `split_hz` apart about 3.4 Hz for `seconds` at 128 Hz, analysed with the
+    /// default 4 s PSD.
+    fn two_tones(seconds: f64, split_hz: f64) -> ChannelAnalysis {
+        let fs = 128.0;
+        let x: Vec<f64> = (0..(seconds * fs) as usize)
+            .map(|k| {
+                let t = k as f64 / fs;
+                let w = 2.0 * std::f64::consts::PI;
+                (w * 3.4 * t).sin() + 0.5 * (w * (3.4 + split_hz) * t).sin()
+            })
+            .collect();
+        ChannelAnalysis::compute("S1", &x, fs, &AnalysisConfig::default()).expect("analysis")
+    }
+
+    /// Local maxima of `s` within `band` standing 10 dB over their band's least line.
+    fn peaks(s: &spanlab_signal::Spectrum, band: (f64, f64)) -> usize {
+        let k: Vec<usize> = (0..s.freqs_hz.len())
+            .filter(|&k| (band.0..=band.1).contains(&s.freqs_hz[k]))
+            .collect();
+        let floor = k.iter().map(|&j| s.values[j]).fold(f64::MAX, f64::min);
+        k.windows(3)
+            .filter(|w| {
+                let v = s.values[w[1]];
+                v > s.values[w[0]] && v >= s.values[w[2]] && v > 10.0 * floor
+            })
+            .count()
+    }
+
+    #[test]
+    fn a_close_pair_is_drawn_at_a_resolution_that_resolves_it() {
+        // 0.3 Hz apart: one line of the 4 s PSD's 0.25 Hz cells; 300 s hold 8 segments of
+        // 32 s, whose cells (0.031 Hz) are a tenth of the split.
+        let a = two_tones(300.0, 0.3);
+        let band = (3.0, 4.2);
+        assert!(
+            peaks(&a.psd, band) < 2,
+            "the analysis PSD resolves them already"
+        );
+        let view = view_psd(&a, 0.3);
+        assert!(
+            view.df_hz() <= 0.3 / VIEW_CELLS_PER_SPLIT + 1e-12,
+            "{}",
+            view.df_hz()
+        );
+        assert_eq!(peaks(&view, band), 2);
+        // A short record keeps segments it holds 8 half-overlapping of: 60 s, 8 s (16 s
+        // would need 72 s), cells of 0.125 Hz.
+        let short = two_tones(60.0, 0.3);
+        let v = view_psd(&short, 0.3);
+        assert!((v.df_hz() - 0.125).abs() < 1e-9, "{}", v.df_hz());
+        // A wide pair is drawn from the analysis PSD itself.
+        let wide = two_tones(300.0, 7.0);
+        assert!(matches!(
+            view_psd(&wide, 7.0),
+            std::borrow::Cow::Borrowed(_)
+        ));
+    }
 }
