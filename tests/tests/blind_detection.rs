@@ -538,7 +538,8 @@ fn light_detuned_tmds_on_long_ambient_records_are_fitted_on_longer_segments() {
         errors.len()
     );
     // Fitted on the records' own spectrum only (`merged_finer_max_factor` 1), 1 of the 16
-    // is found; with the longer segments 10, 9 of them by those, f_t within 1 %.
+    // is found; with the longer segments 10, 9 of them by those, f_t within 1 % (11 and 10
+    // since the lone mode is looked for near the lowest mode).
     assert!(
         errors.len() >= 6,
         "{} found on longer segments",
@@ -751,7 +752,9 @@ fn a_mass_crossing_is_not_read_as_a_merged_pair() {
     // fitted pair's two frequencies then take turns in the record, as an identified pair's do
     // under the drift test. Before the drift test also ran on the fitted pair, 16 of the bare
     // 200 were called TMDs, 10 of them by the merged-pair test; since, 9 and 3. The TMDs
-    // found went from 50 to 48 of 200 (2 more undecided).
+    // found went from 50 to 48 of 200 (2 more undecided). Since the lone mode is looked for
+    // within 1.5 times the lowest mode (`lone_max_over_lowest`): 6 and 2 bare, 45 TMDs (the
+    // floor below was 45 and is 42 since; the false alarms' ceiling came down from 11 to 8).
     let outcomes = bare_spans(14, [0.0, 0.0, 1.0], 200, |_| {});
     let false_alarms: Vec<_> = outcomes.iter().filter(found).collect();
     let by_merged_pair = false_alarms
@@ -762,7 +765,7 @@ fn a_mass_crossing_is_not_read_as_a_merged_pair() {
         "{} of 200 bare crossings called TMDs, {by_merged_pair} by the merged-pair test",
         false_alarms.len()
     );
-    assert!(false_alarms.len() <= 11, "{} of 200", false_alarms.len());
+    assert!(false_alarms.len() <= 8, "{} of 200", false_alarms.len());
     assert!(
         by_merged_pair <= 5,
         "{by_merged_pair} of 200 by the merged-pair test"
@@ -777,5 +780,5 @@ fn a_mass_crossing_is_not_read_as_a_merged_pair() {
         .expect("draw");
     let found_n = tmds.iter().filter(found).count();
     eprintln!("{found_n} of 200 TMD crossings found");
-    assert!(found_n >= 45, "{found_n} of 200 TMD crossings found");
+    assert!(found_n >= 42, "{found_n} of 200 TMD crossings found");
 }

@@ -162,6 +162,9 @@ pub struct DetectionCriteria {
     /// Fewest resolution cells across the fitted single mode's half-power band (2ξf): a
     /// narrower peak is the window's shape.
     pub merged_min_cells: f64,
+    /// Blind, the lone-mode alternative reads as a merged pair only a mode up to this many
+    /// times the lowest usable mode's frequency (with a prior: the modes near it).
+    pub lone_max_over_lowest: f64,
     /// On a stationary record whose spectrum's cells are too coarse for the lone mode's
     /// peak, the test is fitted again on spectra of segments 2, 4, … up to this many times
     /// longer (fewer averaged, each line weighing less), while the record holds at least
@@ -272,6 +275,7 @@ impl Default for DetectionCriteria {
             merged_band_ratio: 1.3,
             merged_min_lines: 8,
             merged_min_cells: 2.0,
+            lone_max_over_lowest: 1.5,
             merged_finer_max_factor: 4,
             merged_finer_min_segments: 8,
             merged_structure_ratio: 1.1,
@@ -1502,9 +1506,18 @@ fn detect_on_modes(
     // merged pair.
     let near_prior =
         |f_hz: f64| prior.is_none_or(|p| (f_hz / p.f0_hz - 1.0).abs() <= 3.0 * p.tolerance);
+    // Blind, among the modes up to `lone_max_over_lowest` times the lowest: a TMD damps the
+    // mode it is tuned to, the span's fundamental or one close to it, and a heavily damped
+    // pole far above the lowest mode is, on the development draw, mostly SSI splitting a
+    // strong higher mode's response.
+    let lowest_hz = usable
+        .iter()
+        .map(|m| m.frequency_hz)
+        .fold(f64::INFINITY, f64::min);
+    let low_enough = |f_hz: f64| prior.is_some() || f_hz <= c.lone_max_over_lowest * lowest_hz;
     let lone = usable
         .iter()
-        .filter(|m| near_prior(m.frequency_hz))
+        .filter(|m| near_prior(m.frequency_hz) && low_enough(m.frequency_hz))
         .max_by(|a, b| {
             a.damping_ratio
                 .unwrap_or(0.0)
