@@ -165,8 +165,8 @@ pub struct DetectionCriteria {
     /// Blind, the lone-mode alternative reads as a merged pair only a mode up to this many
     /// times the lowest usable mode's frequency (with a prior: the modes near it).
     pub lone_max_over_lowest: f64,
-    /// On a stationary record whose spectrum's cells are too coarse for the lone mode's
-    /// peak, the test is fitted again on spectra of segments 2, 4, … up to this many times
+    /// On a record the modal analysis reads as stationary (`Excitation::Ambient`), seen by
+    /// two or more stations, whose spectrum's cells are too coarse for the lone mode's peak, the merged-pair test is fitted again on spectra of segments 2, 4, … up to this many times
     /// longer (fewer averaged, each line weighing less), while the record holds at least
     /// [`DetectionCriteria::merged_finer_min_segments`] of them. 1: no refit.
     pub merged_finer_max_factor: usize,
@@ -1381,7 +1381,7 @@ fn merged_test(
 /// `signals` with segments 2, 4, … (up to `c.merged_finer_max_factor`) times those of
 /// `display`, each averaging at least `c.merged_finer_min_segments` half-overlapping
 /// segments: the first that does not decline [`Decline::NarrowPeak`], else the last
-/// decline. None when no finer spectrum fits in the record.
+/// decline. None when no finer spectrum fits in the record (or the first cannot be formed).
 fn finer_merged_test(
     display: &SingularSpectrum,
     signals: StructureSignals<'_>,
@@ -1403,7 +1403,7 @@ fn finer_merged_test(
         if n < (c.merged_finer_min_segments + 1) * nperseg / 2 {
             break;
         }
-        let spectrum = spanlab_modal::fdd::singular_spectrum(
+        let Ok(spectrum) = spanlab_modal::fdd::singular_spectrum(
             signals.channels,
             fs,
             &spanlab_modal::FddOptions {
@@ -1417,8 +1417,9 @@ fn finer_merged_test(
                 max_segments: Some(spanlab_modal::fdd::DISPLAY_MAX_SEGMENTS),
                 smooth_band_hz: None,
             },
-        )
-        .ok()?;
+        ) else {
+            break;
+        };
         let t = merged_test(
             &spectrum,
             Excitation::Ambient,
@@ -1509,7 +1510,11 @@ fn detect_on_modes(
     // Blind, among the modes up to `lone_max_over_lowest` times the lowest: a TMD damps the
     // mode it is tuned to, the span's fundamental or one close to it, and a heavily damped
     // pole far above the lowest mode is, on the development draw, mostly SSI splitting a
-    // strong higher mode's response.
+    // strong higher mode's response. (A spurious damped pole below the fundamental caps the
+    // search at 1.5 times itself, and is then the most damped mode, as it was before the
+    // rule: 5 of seeds 1-4's 7,604 records with modes had one, below 2 Hz. Taking the
+    // lowest among modes damped as natural ones instead let the higher damped poles back in
+    // where the lowest mode is a TMD's merged one: tried, one TMD lost, one false alarm more.)
     let lowest_hz = usable
         .iter()
         .map(|m| m.frequency_hz)

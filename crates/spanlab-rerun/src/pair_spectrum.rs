@@ -25,30 +25,55 @@ const VIEW_CELLS_PER_SPLIT: f64 = 10.0;
 /// Fewest half-overlapping Welch segments a finer view PSD averages.
 pub const VIEW_MIN_SEGMENTS: usize = 8;
 
-/// The PSD of `a` the view draws for a pair split by `split_hz`: its analysis PSD, or a
-/// Welch PSD (Hann, half-overlapping, power-of-two segments) of the record's samples whose
-/// cells are at most `split_hz` / [`VIEW_CELLS_PER_SPLIT`] wide, where the record holds
-/// [`VIEW_MIN_SEGMENTS`] such segments and they are finer than the analysis PSD's.
-fn view_psd(a: &ChannelAnalysis, split_hz: f64) -> std::borrow::Cow<'_, spanlab_signal::Spectrum> {
-    let coarse = std::borrow::Cow::Borrowed(&a.psd);
-    let analysis_df = a.psd.df_hz();
-    let wanted = split_hz / VIEW_CELLS_PER_SPLIT;
-    if !(wanted > 0.0 && a.fs_hz > 0.0) || analysis_df <= wanted {
-        return coarse;
+/// The PSDs of `stations` the view draws for a pair split by `split_hz`: their analysis
+/// PSDs, or Welch PSDs of their samples (Hann, half-overlapping, padded 2× as the analysis
+/// PSD is, one power-of-two segment length for all) whose cells, fs / segment, are at most
+/// `split_hz` / [`VIEW_CELLS_PER_SPLIT`] wide, or as fine as the shortest station holds
+/// [`VIEW_MIN_SEGMENTS`] of, where that is finer than the analysis PSD (its lines compared,
+/// both being padded alike).
+fn view_psds<'a>(
+    stations: &[&'a ChannelAnalysis],
+    split_hz: f64,
+) -> Vec<std::borrow::Cow<'a, spanlab_signal::Spectrum>> {
+    let coarse = || {
+        stations
+            .iter()
+            .map(|a| std::borrow::Cow::Borrowed(&a.psd))
+            .collect()
+    };
+    let (Some(first), Some(n)) = (
+        stations.first(),
+        stations.iter().map(|a| a.samples.len()).min(),
+    ) else {
+        return Vec::new();
+    };
+    let fs_hz = first.fs_hz;
+    let wanted_cell_hz = split_hz / VIEW_CELLS_PER_SPLIT;
+    if !(wanted_cell_hz > 0.0 && fs_hz > 0.0) {
+        return coarse();
     }
-    let longest = 2 * a.samples.len() / (VIEW_MIN_SEGMENTS + 1);
-    let mut nperseg = ((a.fs_hz / wanted).ceil() as usize).next_power_of_two();
-    while nperseg > longest && nperseg > 1 {
-        nperseg /= 2;
-    }
-    if a.fs_hz / nperseg as f64 >= analysis_df {
-        return coarse;
+    // The wanted segment, at most the record (so that no power of two overflows), and at
+    // most the longest the shortest station holds the fewest segments of.
+    let wanted = ((fs_hz / wanted_cell_hz).ceil().min(n as f64) as usize).next_power_of_two();
+    let nperseg = wanted.min(spanlab_modal::fdd::segment_for(n, VIEW_MIN_SEGMENTS));
+    let view_line_hz = fs_hz / (2 * nperseg) as f64;
+    if n < nperseg || view_line_hz >= first.psd.df_hz() {
+        return coarse();
     }
     let cfg = spanlab_signal::WelchConfig {
         nperseg,
+        nfft: Some(2 * nperseg),
         ..spanlab_signal::WelchConfig::default()
     };
-    spanlab_signal::welch(&a.samples, a.fs_hz, &cfg).map_or(coarse, std::borrow::Cow::Owned)
+    let fine: Option<Vec<_>> = stations
+        .iter()
+        .map(|a| {
+            spanlab_signal::welch(&a.samples, a.fs_hz, &cfg)
+                .ok()
+                .map(std::borrow::Cow::Owned)
+        })
+        .collect();
+    fine.unwrap_or_else(coarse)
 }
 
 /// Logs the pair of `d` on the PSDs of the structure's `stations` under
@@ -67,7 +92,7 @@ pub fn log_pair_spectrum(
         return Ok(false);
     };
     let band = (0.6 * f_lo, 1.5 * f_hi);
-    let psds: Vec<_> = stations.iter().map(|a| view_psd(a, f_hi - f_lo)).collect();
+    let psds = view_psds(stations, f_hi - f_lo);
     let first_psd = &psds[0];
     let lines: Vec<usize> = (0..first_psd.freqs_hz.len())
         .filter(|&k| (band.0..=band.1).contains(&first_psd.freqs_hz[k]))
@@ -192,6 +217,7 @@ fn dim(c: Color) -> Color {
 mod tests {
     use super::*;
     use spanlab_identify::AnalysisConfig;
+    use std::borrow::Cow;
 
     /// Two tones `split_hz` apart about 3.4 Hz for `seconds` at 128 Hz, analysed with the
     /// default 4 s PSD.
@@ -207,47 +233,56 @@ mod tests {
         ChannelAnalysis::compute("S1", &x, fs, &AnalysisConfig::default()).expect("analysis")
     }
 
-    /// Local maxima of `s` within `band` standing 10 dB over their band's least line.
+    /// Local maxima of `s` within `band` within 20 dB of its strongest line there (Hann's
+    /// side lobes stand 31 dB down).
     fn peaks(s: &spanlab_signal::Spectrum, band: (f64, f64)) -> usize {
         let k: Vec<usize> = (0..s.freqs_hz.len())
             .filter(|&k| (band.0..=band.1).contains(&s.freqs_hz[k]))
             .collect();
-        let floor = k.iter().map(|&j| s.values[j]).fold(f64::MAX, f64::min);
+        let top = k.iter().map(|&j| s.values[j]).fold(0.0, f64::max);
         k.windows(3)
             .filter(|w| {
                 let v = s.values[w[1]];
-                v > s.values[w[0]] && v >= s.values[w[2]] && v > 10.0 * floor
+                v > s.values[w[0]] && v >= s.values[w[2]] && v > 0.01 * top
             })
             .count()
     }
 
     #[test]
     fn a_close_pair_is_drawn_at_a_resolution_that_resolves_it() {
-        // 0.3 Hz apart: one line of the 4 s PSD's 0.25 Hz cells; 300 s hold 8 segments of
-        // 32 s, whose cells (0.031 Hz) are a tenth of the split.
+        // 0.3 Hz apart: a little over one cell of the 4 s PSD (0.25 Hz), which shows one
+        // peak. A tenth of the split asks for 0.03 Hz cells: 64 s segments (0.0156 Hz),
+        // which 300 s hold 8 of (half-overlapping: 288 s).
         let a = two_tones(300.0, 0.3);
         let band = (3.0, 4.2);
         assert!(
             peaks(&a.psd, band) < 2,
             "the analysis PSD resolves them already"
         );
-        let view = view_psd(&a, 0.3);
+        let view = view_psds(&[&a], 0.3).remove(0);
+        assert!(matches!(view, Cow::Owned(_)));
         assert!(
-            view.df_hz() <= 0.3 / VIEW_CELLS_PER_SPLIT + 1e-12,
+            (view.df_hz() - 128.0 / 16384.0).abs() < 1e-12,
             "{}",
             view.df_hz()
         );
         assert_eq!(peaks(&view, band), 2);
-        // A short record keeps segments it holds 8 half-overlapping of: 60 s, 8 s (16 s
-        // would need 72 s), cells of 0.125 Hz.
+        // A short record keeps the segments it holds 8 half-overlapping of: 60 s, 8 s (16 s
+        // would need 72 s), lines of 1/16 Hz (cells of 0.125 Hz, padded 2x).
         let short = two_tones(60.0, 0.3);
-        let v = view_psd(&short, 0.3);
-        assert!((v.df_hz() - 0.125).abs() < 1e-9, "{}", v.df_hz());
-        // A wide pair is drawn from the analysis PSD itself.
+        let v = view_psds(&[&short], 0.3).remove(0);
+        assert!(matches!(v, Cow::Owned(_)));
+        assert!((v.df_hz() - 0.0625).abs() < 1e-9, "{}", v.df_hz());
+        // Stations of different lengths share the shortest one's segments.
+        let both = view_psds(&[&a, &short], 0.3);
+        assert_eq!(both[0].freqs_hz.len(), both[1].freqs_hz.len());
+        // A wide pair (7 Hz: cells of 0.7 Hz wanted) is drawn from the analysis PSDs.
         let wide = two_tones(300.0, 7.0);
-        assert!(matches!(
-            view_psd(&wide, 7.0),
-            std::borrow::Cow::Borrowed(_)
-        ));
+        assert!(matches!(view_psds(&[&wide], 7.0)[0], Cow::Borrowed(_)));
+        // So is a split of 2 Hz, whose 0.2 Hz cells the analysis PSD's 0.25 Hz do not
+        // reach: 8 s segments, 0.125 Hz cells.
+        let v = view_psds(&[&wide], 2.0).remove(0);
+        assert!(matches!(v, Cow::Owned(_)));
+        assert!((v.df_hz() - 0.0625).abs() < 1e-9, "{}", v.df_hz());
     }
 }

@@ -220,7 +220,7 @@ pub struct Outcome {
     pub spectrum_bound: Option<SpectrumBound>,
     /// The structure's response over the sensors' noise about its bare first mode, dB
     /// ([`response_over_noise_db`]; truth the detector does not see). None where no station
-    /// has a record long enough for one 4 s segment.
+    /// has a record long enough for one 4 s segment, or the sensor has no noise.
     pub response_over_noise_db: Option<f64>,
 }
 
@@ -229,13 +229,14 @@ pub struct Outcome {
 pub const RESPONSE_BAND_RATIO: f64 = 1.3;
 
 /// How far a record's structure moves above its sensors' noise where a TMD would act: the
-/// best station's power of the true acceleration (before the sensor; Welch, Hann, 4 s
-/// segments overlapping by half) in f1 / [`RESPONSE_BAND_RATIO`] to f1 ×
-/// [`RESPONSE_BAND_RATIO`], over the sensor noise's power in that band (its density times
-/// the band's width), in dB. A tuned TMD lowers it (that is its purpose): a heavy, well
+/// best station's mean PSD of the true acceleration (before the sensor; Welch, Hann, 4 s
+/// segments overlapping by half) over the lines within f1 / [`RESPONSE_BAND_RATIO`] to f1 ×
+/// [`RESPONSE_BAND_RATIO`], over the sensor noise's (white) density, in dB: the band's
+/// power over the noise's there. A tuned TMD lowers it (that is its purpose): a heavy, well
 /// damped TMD under the spec's forces can put the structure's response under the noise,
-/// where no test on the record can see the TMD. The TMD masses' own channels are not
-/// stations and are left out.
+/// where the spectral tests see little of it (SSI-cov, which reads the stations'
+/// correlations past lag 0, where independent sensor noise does not enter, can still find
+/// its modes). The TMD masses' own channels are not stations and are left out.
 pub fn response_over_noise_db(
     channels: &[spanlab_model::Channel],
     fs_sim_hz: f64,
@@ -244,17 +245,28 @@ pub fn response_over_noise_db(
 ) -> Option<f64> {
     let nperseg = (4.0 * fs_sim_hz).round() as usize;
     let (lo, hi) = (f1_hz / RESPONSE_BAND_RATIO, f1_hz * RESPONSE_BAND_RATIO);
-    let noise = sensor.noise_psd_m2_per_s4_per_hz() * (hi - lo);
+    let noise = sensor.noise_psd_m2_per_s4_per_hz();
     let cfg = spanlab_signal::WelchConfig {
         nperseg,
         ..spanlab_signal::WelchConfig::default()
+    };
+    let band_mean = |s: &spanlab_signal::Spectrum| {
+        let v: Vec<f64> = s
+            .freqs_hz
+            .iter()
+            .zip(&s.values)
+            .filter(|(f, _)| (lo..=hi).contains(*f))
+            .map(|(_, v)| *v)
+            .collect();
+        (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
     };
     channels
         .iter()
         .filter(|c| c.on_structure() && c.samples.len() >= nperseg)
         .filter_map(|c| spanlab_signal::welch(&c.samples, fs_sim_hz, &cfg).ok())
-        .map(|s| spanlab_signal::energy::band_power(&s, lo, hi))
+        .filter_map(|s| band_mean(&s))
         .max_by(f64::total_cmp)
+        .filter(|p| *p > 0.0 && noise > 0.0)
         .map(|p| 10.0 * (p / noise).log10())
 }
 

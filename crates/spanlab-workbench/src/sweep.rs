@@ -260,7 +260,7 @@ pub fn simulate_channels(scenario: &Scenario) -> Result<Vec<Channel>> {
 pub fn measure_channels(
     id: &str,
     channels: Vec<Channel>,
-    fs_sim: f64,
+    fs_sim_hz: f64,
     labels: &Labels,
     sensor: &SensorModel,
 ) -> Result<Record> {
@@ -274,7 +274,7 @@ pub fn measure_channels(
     let channels = channels
         .into_iter()
         .map(|mut c| {
-            c.samples = sensor.measure(&c.samples, fs_sim, noise_stream(id, &c.name))?;
+            c.samples = sensor.measure(&c.samples, fs_sim_hz, noise_stream(id, &c.name))?;
             c.sensor = Some(description.clone());
             Ok(c)
         })
