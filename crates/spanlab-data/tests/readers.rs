@@ -5,8 +5,17 @@ use std::path::PathBuf;
 use spanlab_data::{ReadOptions, TimeBase, read_record};
 use spanlab_model::Unit;
 
+/// Writes `body` to `name` in a scratch folder of this process and this test (the test
+/// harness names each test's thread after it), so that tests running in parallel never
+/// share a file.
 fn write(name: &str, body: &[u8]) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("spanlab-data-{}", std::process::id()));
+    let test = std::thread::current()
+        .name()
+        .unwrap_or("main")
+        .replace(':', "_");
+    let d = std::env::temp_dir()
+        .join(format!("spanlab-data-{}", std::process::id()))
+        .join(test);
     std::fs::create_dir_all(&d).expect("dir");
     let p = d.join(name);
     std::fs::write(&p, body).expect("write");

@@ -1410,6 +1410,7 @@ fn finer_merged_test(
                 segment_s: Some(nperseg as f64 / fs),
                 ..spanlab_modal::FddOptions::default()
             },
+            // The segment is `segment_s`'s; the plan only pads and spreads the averages.
             spanlab_modal::fdd::SpectrumPlan {
                 segments: c.merged_finer_min_segments,
                 longest: None,

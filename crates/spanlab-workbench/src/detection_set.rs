@@ -251,14 +251,13 @@ pub fn response_over_noise_db(
         ..spanlab_signal::WelchConfig::default()
     };
     let band_mean = |s: &spanlab_signal::Spectrum| {
-        let v: Vec<f64> = s
+        let (sum, n) = s
             .freqs_hz
             .iter()
             .zip(&s.values)
             .filter(|(f, _)| (lo..=hi).contains(*f))
-            .map(|(_, v)| *v)
-            .collect();
-        (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+            .fold((0.0, 0usize), |(sum, n), (_, v)| (sum + v, n + 1));
+        (n > 0).then(|| sum / n as f64)
     };
     channels
         .iter()
