@@ -381,7 +381,9 @@ fn a_mass_crossing_a_bare_span_is_not_read_as_a_tmd_pair() {
     // shape. Before the drift test 8 of these 40 were called TMDs; the drift test made 6 of
     // them undecided (2 left). Since the set draws the second mode at 2.6-4.2 f1 instead of
     // 4 f1, that mode drifts under the mass too, and 2 more are called TMDs at it (at most 4
-    // now, 3 before; on the development draw's 132 bare crossings 8 against 4).
+    // now, 3 before; on the development draw's 132 bare crossings 8 against 4). With the
+    // relative damping: 4 (3 before it; the mass smears the fundamental, which then looks
+    // damped beside the second mode, whose node is under the mass at mid-span).
     let outcomes = bare_spans(7, [0.0, 0.0, 1.0], 40, |_| {});
     let false_alarms = outcomes.iter().filter(found).count();
     let took_turns: Vec<_> = outcomes
@@ -613,14 +615,18 @@ fn by_damping(o: &&Outcome) -> bool {
 }
 
 /// 40 records with a Den Hartog TMD of μ 1-10 % and 40 bare (`light_tuned_draws`), decided
-/// by default and with `identify.natural_damping_ceiling = 1`, which turns both damping
-/// ceilings off: [TMDs, bare, TMDs with the ceilings off, bare with them off].
+/// by default and with `identify.natural_damping_ceiling = 1` and
+/// `identify.relative_damping_ceiling = 1000`, which turn the damping ceilings (absolute,
+/// unfitted and relative) off: [TMDs, bare, TMDs with the ceilings off, bare with them off].
 fn with_and_without_ceilings(seed: u64, excitation_weights: [f64; 3]) -> [Vec<Outcome>; 4] {
     let draws =
         |cfg: &WorkspaceConfig| light_tuned_draws(cfg, seed, excitation_weights, [0.01, 0.1], 40);
     let (tmds, bare) = draws(&WorkspaceConfig::default());
     let off = WorkspaceConfig::default()
-        .with_sets(&["identify.natural_damping_ceiling=1".to_string()])
+        .with_sets(&[
+            "identify.natural_damping_ceiling=1".to_string(),
+            "identify.relative_damping_ceiling=1000".to_string(),
+        ])
         .expect("sets");
     let (tmds_off, bare_off) = draws(&off);
     [tmds, bare, tmds_off, bare_off]
@@ -642,8 +648,9 @@ fn tuned_tmds_of_one_to_ten_percent_are_found_by_their_merged_modes_damping() {
          with it off); {false_alarms} of 40 bare spans called TMDs ({bare_by_damping} \
          positive by it)"
     );
-    // Measured: 32 found, 18 by the ceiling, 19 with it off; no bare span called a TMD (34,
-    // 18 and 23 before the set drew its higher mode).
+    // Measured: 31 found, 19 by the ceiling, 18 with the ceilings and the relative damping
+    // off; no bare span called a TMD (32, 18 and 19 with the ceilings alone off, before the
+    // relative damping; 34, 18 and 23 before the set drew its higher mode).
     assert!(hits >= 30, "{hits} of 40 found");
     assert!(
         hits_by_damping >= 12,
@@ -665,6 +672,63 @@ fn tuned_tmds_of_one_to_ten_percent_are_found_by_their_merged_modes_damping() {
 }
 
 #[test]
+fn a_lone_mode_damped_beyond_its_structures_other_modes_is_a_merged_pair() {
+    // The development set's ranges with 2-3 stations, 400 records, seed 16 (not a draw
+    // anything was tuned on), decided by default and with the relative damping off
+    // (`identify.relative_damping_ceiling = 1000`). A TMD damps the mode it is tuned to and
+    // leaves the structure's other modes as they were; natural modes of one structure are
+    // damped within 4 times their median.
+    let mut spec = development_spec(16);
+    spec.ranges.stations = vec![2, 3];
+    let cfg = WorkspaceConfig::default();
+    let on = spec.evaluate(&cfg, 400).expect("draw");
+    let off_cfg = cfg
+        .with_sets(&["identify.relative_damping_ceiling=1000".to_string()])
+        .expect("sets");
+    let off = spec.evaluate(&off_cfg, 400).expect("draw");
+    let count =
+        |v: &[Outcome], label: bool| v.iter().filter(|o| o.label == label).filter(found).count();
+    let by_relative = |label: bool| {
+        on.iter()
+            .filter(|o| o.label == label)
+            .filter(found)
+            .filter(|o| spoke_for_tmd(&o.evidence, "relative-damping"))
+            .count()
+    };
+    let (tmds, tmds_off) = (count(&on, true), count(&off, true));
+    let (bare, bare_off) = (count(&on, false), count(&off, false));
+    let (tmds_rel, bare_rel) = (by_relative(true), by_relative(false));
+    eprintln!(
+        "TMDs found {tmds} ({tmds_rel} with the relative damping for them), {tmds_off} with it \
+         off, of {}; bare spans called TMDs {bare} ({bare_rel}), {bare_off} with it off, of {}",
+        on.iter().filter(|o| o.label).count(),
+        on.iter().filter(|o| !o.label).count()
+    );
+    // Measured: 151 (58) and 135 of 216; bare 7 (1) and 7 of 184. With the ceiling at 3
+    // times: 156 (71) and 9 (3).
+    assert!(
+        tmds >= tmds_off + 12,
+        "{tmds} against {tmds_off} with it off"
+    );
+    assert!(
+        tmds_rel >= 50,
+        "{tmds_rel} found with the relative damping for them"
+    );
+    assert!(
+        bare <= bare_off + 3,
+        "{bare} bare called, {bare_off} with it off"
+    );
+    assert!(
+        bare_rel <= 4,
+        "{bare_rel} bare called with the relative damping for them"
+    );
+    // Without a merged-pair fit such a TMD has no estimates, and says why.
+    for o in on.iter().filter(|o| o.verdict == Verdict::TuningUnknown) {
+        assert!(o.f_tmd_hz.is_none() && o.mass_ratio.is_none(), "{}", o.id);
+    }
+}
+
+#[test]
 fn tuned_tmds_on_crossings_are_found_by_damping_where_the_spectrum_is_not_fitted() {
     // Crossings: 40 with a Den Hartog TMD of μ 1-10 % and 40 bare spans. A crossing's modes
     // are damped and short-lived, its Welch peaks span too few lines for the `merged-pair`
@@ -683,7 +747,9 @@ fn tuned_tmds_on_crossings_are_found_by_damping_where_the_spectrum_is_not_fitted
          {hits_off} with the ceilings off); {false_alarms} of 40 bare crossings called TMDs \
          ({bare_unfitted} without a fit; {false_alarms_off} with the ceilings off)"
     );
-    // Measured: 18 found, 5 of them without a fit, 5 with both ceilings off; 1 bare crossing
+    // Measured: 19 found, 5 of them without a fit, 5 with the ceilings and the relative
+    // damping off; 1 bare crossing called a TMD, without a fit, none with them off (18, 5
+    // and 5 found before the relative damping). Before: 1 bare crossing
     // called a TMD, without a fit, none with the ceilings off (3, 1 and 1 before the merged
     // pair's fitted pair was checked for drift). Before the set drew its higher
     // mode: 6 without a fit, 4 with the ceilings off; bare, none without a fit, 2 with them
@@ -712,9 +778,10 @@ fn tuned_tmds_on_crossings_are_found_by_damping_where_the_spectrum_is_not_fitted
     for o in tmds.iter().chain(&bare).filter(unfitted) {
         assert!(o.f_tmd_hz.is_none() && o.mass_ratio.is_none(), "{}", o.id);
         assert!(
-            o.evidence
-                .iter()
-                .any(|e| e.test == "damping-ceiling" && e.llr > 0.0)
+            spoke_for_tmd(&o.evidence, "damping-ceiling")
+                || spoke_for_tmd(&o.evidence, "relative-damping"),
+            "{}",
+            o.id
         );
     }
 }
@@ -755,6 +822,9 @@ fn a_mass_crossing_is_not_read_as_a_merged_pair() {
     // found went from 50 to 48 of 200 (2 more undecided). Since the lone mode is looked for
     // within 1.5 times the lowest mode (`lone_max_over_lowest`): 6 and 2 bare, 45 TMDs (the
     // floor below was 45 and is 42 since; the false alarms' ceiling came down from 11 to 8).
+    // With the relative damping: 7 and 2 bare, 46 TMDs (with its ceiling at 3 times: 8 and 57;
+    // its first build, weighing the damping against the other modes' by two log-normals,
+    // called 15 of these bare crossings TMDs).
     let outcomes = bare_spans(14, [0.0, 0.0, 1.0], 200, |_| {});
     let false_alarms: Vec<_> = outcomes.iter().filter(found).collect();
     let by_merged_pair = false_alarms

@@ -304,7 +304,7 @@ pub fn detection_set(
     as_json: bool,
     log: Log,
 ) -> Result<()> {
-    use spanlab_workbench::detection_set::{DetectionSetSpec, calibrate, report};
+    use spanlab_workbench::detection_set::{DetectionSetSpec, calibrated, report};
     let mut spec = DetectionSetSpec::read(&a.spec)?;
     if let Some(s) = a.seed {
         spec.seed = s;
@@ -337,12 +337,12 @@ pub fn detection_set(
     let outcomes = spec.evaluate(cfg, n)?;
     spinner.finish_and_clear();
     let criteria = spanlab_identify::DetectionCriteria::default();
-    let cal = if a.calibrate {
-        calibrate(&outcomes)
+    let criteria = if a.calibrate {
+        calibrated(&outcomes, &criteria)
     } else {
-        (criteria.calibration_slope, criteria.calibration_offset)
+        criteria
     };
-    let rep = report(&outcomes, cal);
+    let rep = report(&outcomes, &criteria);
     let doc = serde_json::json!({"spec": a.spec, "seed": spec.seed, "prior_error": spec.prior_error, "seconds": t0.elapsed().as_secs_f64(), "report": rep});
     if let Some(out) = &a.out {
         let full = serde_json::json!({"summary": doc, "outcomes": outcomes});
@@ -352,15 +352,17 @@ pub fn detection_set(
         return json(&doc);
     }
     out!(
-        "{} records (seed {}, {}), calibration a = {:.3}, b = {:.3}, {:.0} s",
+        "{} records (seed {}, {}), calibration a = {:.3}, b = {:.3} (one station: {:.3}, {:.3}), {:.0} s",
         rep.records,
         spec.seed,
         match spec.prior_error {
             Some(e) => format!("with a prior on the bare f1 within ±{:.1} %", 100.0 * e),
             None => "blind".into(),
         },
-        cal.0,
-        cal.1,
+        rep.calibration.0,
+        rep.calibration.1,
+        rep.calibration_one_station.0,
+        rep.calibration_one_station.1,
         t0.elapsed().as_secs_f64()
     );
     out!(

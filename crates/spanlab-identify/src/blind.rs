@@ -29,7 +29,10 @@
 //! log-odds where its peaks straddle the prior's band, beside the modes for a TMD only),
 //! unless the pair's shapes differ. Without any pair, the most damped mode may be a merged pair:
 //! its `damping` term, capped at 0 and less `single_mode_penalty`, raises doubt but does not
-//! decide; with two stations or more and one shape across its band, damping beyond natural
+//! decide; with two stations or more and other modes beside it, damping beyond
+//! `relative_damping_ceiling` times theirs may (`relative-damping`: a TMD damps its own
+//! mode, and natural modes of one structure are damped alike; `tuning-unknown` where no
+//! `merged-pair` fit gives estimates); with one shape across its band, damping beyond natural
 //! modes' ceiling may (`damping-ceiling`, `natural_damping_ceiling`; where its spectrum
 //! was not fitted, beyond a higher ceiling, without the shape check and without estimates:
 //! `tuning-unknown`, `unfitted_ceiling_factor`); so may its spectrum
@@ -43,7 +46,8 @@
 //! the two ends of one mode's drift; and so is a lone mode that would decide beside a pair
 //! that takes turns (the drift's smear). The record's probability is
 //! σ(a·LLR + b), with (a, b) fitted on the development draw of the labelled set
-//! (`datasets/tmd-detection.toml`, seed 1) and reported on another draw (seed 2).
+//! (`datasets/tmd-detection.toml`, seed 1) and reported on another draw (seed 2), one
+//! calibration for one station and one for two or more.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -112,9 +116,9 @@ pub struct DetectionCriteria {
     /// development draw (seed 1: 21 more TMDs found, 3 more bare spans called TMDs; at 4 %,
     /// 28 and 4), checked on seed 14 (22 and 2; at 4 %, 27 and 4).
     pub unfitted_ceiling_factor: f64,
-    /// Width of that term, natural-log units.
+    /// Width of that term (and of `relative-damping`'s), natural-log units.
     pub lone_damping_width: f64,
-    /// Largest value of that term.
+    /// Largest value of that term (and of `relative-damping`'s).
     pub lone_damping_limit: f64,
     /// Spread (natural-log units) of the observed peak-amplitude ratio of a pair about the
     /// two-DOF model's, under broadband force on the structure.
@@ -136,10 +140,35 @@ pub struct DetectionCriteria {
     /// Width (natural-log units) of the prior on the structural damping about the other
     /// modes' median damping, when the record has other modes.
     pub structure_damping_sigma: f64,
-    /// Calibration σ(a·LLR + b): a.
+    /// Stations from which a lone mode's damping is weighed against its structure's other
+    /// modes (`relative-damping`): a TMD damps the mode it is tuned to, not the others.
+    /// Not with one station: on the development draw (seed 1) it would find 54 more TMDs
+    /// there and call 19 more bare spans TMDs (against 48 and 1 with 2-3 stations).
+    pub relative_damping_min_stations: usize,
+    /// A lone mode damped beyond this factor times the median of its structure's other
+    /// modes (those damped as natural modes are, within 1.5 × `structure_damping_range`'s
+    /// top, the median clamped into that range) is a pair merged into one mode: the
+    /// `relative-damping` term, as `damping-ceiling`'s beyond its ceiling (width
+    /// `lone_damping_width`, at most `lone_damping_limit`), may decide alone (verdict
+    /// `tuning-unknown` where no `merged-pair` fit gives estimates). Natural modes of one
+    /// structure are damped within this factor of their median: USC footbridge A, a bare
+    /// span, has its 17.26 Hz mode (2.0 %) at 2.9 times its other modes' median, so the
+    /// ceiling sits clear of that (3 would find 25 more TMDs on the development draw, seed
+    /// 1, and call 1 more bare span a TMD, but leave footbridge A's mode 3 % under it).
+    pub relative_damping_ceiling: f64,
+    /// Calibration σ(a·LLR + b) of a record with two stations or more: a. Fitted on the
+    /// development draw (seed 1) with the threshold −b/a held at the earlier calibration's
+    /// (a free fit would put the single-mode cap, LLR −1, above one half and call a TMD on
+    /// every damped lone mode without further evidence).
     pub calibration_slope: f64,
-    /// Calibration: b.
+    /// Its b.
     pub calibration_offset: f64,
+    /// Calibration of a one-station record, whose LLR lacks the terms that need two
+    /// stations (`shape`, a `spectrum` match, `damping-ceiling`, `relative-damping`), so
+    /// that one LLR means less there: a.
+    pub calibration_slope_one_station: f64,
+    /// Its b.
+    pub calibration_offset_one_station: f64,
     /// |f_t / f_opt − 1| within which a TMD is "well tuned".
     pub tuning_tolerance: f64,
     /// ξ_t / ξ_opt range within which a tuned TMD's damping is right.
@@ -260,11 +289,15 @@ impl Default for DetectionCriteria {
             max_pair_level_ratio: 20.0,
             structure_damping_range: (0.002, 0.02),
             structure_damping_sigma: std::f64::consts::LN_2,
+            relative_damping_min_stations: 2,
+            relative_damping_ceiling: 4.0,
             // Fitted by `spanlab detection-set datasets/tmd-detection.toml --calibrate` on
             // the development draw (seed 1, 2000 records), before the one-station
             // `spectrum` rule (`spectrum_min_stations`), and kept.
-            calibration_slope: 0.713,
-            calibration_offset: 0.553,
+            calibration_slope: 0.920,
+            calibration_offset: 0.7135,
+            calibration_slope_one_station: 0.713,
+            calibration_offset_one_station: 0.553,
             tuning_tolerance: 0.05,
             damping_band: (0.6, 1.4),
             interval_draws: 200,
@@ -499,6 +532,13 @@ impl DetectionCriteria {
         ln_xi.exp()
     }
 
+    /// The `relative-damping` term of a lone mode damped at `xi` on a structure whose other
+    /// modes' median damping is `others_xi`: 0 within `relative_damping_ceiling` times it,
+    /// beyond as the `damping-ceiling` term is beyond its ceiling.
+    fn relative_damping_llr(&self, xi: f64, others_xi: f64) -> f64 {
+        self.beyond_llr(xi / others_xi, self.relative_damping_ceiling)
+    }
+
     fn design_llr(&self, sys: &TwoDof) -> (f64, String) {
         let e = [
             log_excess(sys.mass_ratio, self.mass_ratio_range),
@@ -523,8 +563,14 @@ impl DetectionCriteria {
 
     /// The `damping-ceiling` term of a lone mode damped at `xi` (see `natural_damping_ceiling`).
     fn ceiling_llr(&self, xi: f64) -> f64 {
-        if xi > self.natural_damping_ceiling {
-            ((xi / self.natural_damping_ceiling).ln() / self.lone_damping_width)
+        self.beyond_llr(xi, self.natural_damping_ceiling)
+    }
+
+    /// A ceiling's term: ((ln(x / ceiling)) / `lone_damping_width`)² beyond it, at most
+    /// `lone_damping_limit`; 0 within.
+    fn beyond_llr(&self, x: f64, ceiling: f64) -> f64 {
+        if x > ceiling {
+            ((x / ceiling).ln() / self.lone_damping_width)
                 .powi(2)
                 .min(self.lone_damping_limit)
         } else {
@@ -532,8 +578,22 @@ impl DetectionCriteria {
         }
     }
 
-    fn probability(&self, llr: f64) -> f64 {
-        logistic(self.calibration_slope * llr + self.calibration_offset)
+    /// The calibration (a, b) of a record with `stations` stations.
+    pub fn calibration(&self, stations: usize) -> (f64, f64) {
+        if stations >= 2 {
+            (self.calibration_slope, self.calibration_offset)
+        } else {
+            (
+                self.calibration_slope_one_station,
+                self.calibration_offset_one_station,
+            )
+        }
+    }
+
+    /// The probability σ(a·LLR + b) of a TMD on a record of `stations` stations.
+    pub fn probability(&self, llr: f64, stations: usize) -> f64 {
+        let (a, b) = self.calibration(stations);
+        logistic(a * llr + b)
     }
 
     /// The merged-pair test's evidence: the statistic times `merged_llr_scale`, clamped to
@@ -554,6 +614,15 @@ impl DetectionCriteria {
 /// outside the pair that look natural, clamped into the criteria's range (None: no other
 /// mode).
 fn structure_damping(modes: &[Mode], skip: (usize, usize), c: &DetectionCriteria) -> Option<f64> {
+    other_modes_damping(modes, skip, c).map(|(xi, _)| xi)
+}
+
+/// [`structure_damping`] and how many modes it is the median of.
+fn other_modes_damping(
+    modes: &[Mode],
+    skip: (usize, usize),
+    c: &DetectionCriteria,
+) -> Option<(f64, usize)> {
     let (lo, hi) = c.structure_damping_range;
     let mut others: Vec<f64> = modes
         .iter()
@@ -566,7 +635,20 @@ fn structure_damping(modes: &[Mode], skip: (usize, usize), c: &DetectionCriteria
         return None;
     }
     others.sort_by(f64::total_cmp);
-    Some(others[others.len() / 2].clamp(lo, hi))
+    Some((others[others.len() / 2].clamp(lo, hi), others.len()))
+}
+
+/// The `relative-damping` term of a lone mode (see
+/// [`DetectionCriteria::relative_damping_llr`]).
+#[derive(Debug, Clone, Copy)]
+struct RelativeDamping {
+    llr: f64,
+    /// The lone mode's damping ratio.
+    xi: f64,
+    /// The other modes' median damping ratio, clamped into `structure_damping_range`.
+    others_xi: f64,
+    /// How many modes that median is of.
+    count: usize,
 }
 
 /// The structural damping ratios the inversion tries: [`STRUCTURE_DAMPING_STEPS`]
@@ -1171,7 +1253,7 @@ pub fn detect_tmd(
         d.log_likelihood_ratio = 0.0;
     }
     d.log_likelihood_ratio += t;
-    d.probability = c.probability(d.log_likelihood_ratio);
+    d.probability = c.probability(d.log_likelihood_ratio, stations);
     // Only a split for a TMD (t > 0) turns a decision into one for a TMD.
     let was = d.present;
     d.present = was || (t > 0.0 && d.probability >= 0.5);
@@ -1534,8 +1616,25 @@ fn detect_on_modes(
     // the likeliest pair wins whatever it says. (Fitting it about every mode, and about the
     // strongest peak no mode explains, was tried on the development draw: it found as many
     // TMDs on the wrong mode as on the right one, and called more bare spans TMDs.)
-    // The lone mode's evidence without its spectrum: its damping, capped at 0, less the penalty.
-    let lone_base = lone_damping_llr.map(|l| l.min(0.0) - c.single_mode_penalty);
+    // The lone mode's evidence without its spectrum: its damping (capped at 0, or against
+    // its structure's other modes), less the penalty.
+    // With two stations or more and other modes beside it, the lone mode's damping is
+    // also weighed against its own structure's (`relative-damping`).
+    let relative = lone
+        .filter(|_| stations >= c.relative_damping_min_stations)
+        .and_then(|m| {
+            let k = usable.iter().position(|u| std::ptr::eq(u, m))?;
+            let (others_xi, count) = other_modes_damping(&usable, (k, k), c)?;
+            let xi = m.damping_ratio?;
+            Some(RelativeDamping {
+                llr: c.relative_damping_llr(xi, others_xi),
+                xi,
+                others_xi,
+                count,
+            })
+        });
+    let lone_base = lone_damping_llr
+        .map(|l| l.min(0.0) + relative.map_or(0.0, |r| r.llr) - c.single_mode_penalty);
     let lone_xi = lone.and_then(|m| m.damping_ratio).unwrap_or(0.0);
     let ceiling_best = if stations >= 2 {
         c.ceiling_llr(lone_xi)
@@ -1649,7 +1748,7 @@ fn detect_on_modes(
             });
             return TmdDecision {
                 present: false,
-                probability: c.probability(-c.single_mode_penalty),
+                probability: c.probability(-c.single_mode_penalty, stations),
                 verdict: Verdict::NoTmd,
                 reason: "no identified mode near the prior's f0 and no pair straddling it".into(),
                 log_likelihood_ratio: -c.single_mode_penalty,
@@ -1661,8 +1760,9 @@ fn detect_on_modes(
         let damped = lone_damping_llr.is_some_and(|l| l > 0.0);
         evidence.push(Evidence {
             test: "single-mode",
-            // The lone mode's own share: its damping, capped, less the penalty.
-            llr: lone_base.unwrap_or(llr),
+            // The lone mode's own share: its damping, capped, less the penalty (the
+            // relative damping's term apart, below).
+            llr: lone_base.map_or(llr, |b| b - relative.map_or(0.0, |r| r.llr)),
             says: format!(
                 "no pair; the most damped mode, {:.2} Hz at {:.2} %, read as a merged pair{}",
                 m.frequency_hz,
@@ -1676,6 +1776,23 @@ fn detect_on_modes(
                 }
             ),
         });
+        if let Some(r) = relative {
+            evidence.push(Evidence {
+                test: "relative-damping",
+                llr: r.llr,
+                says: format!(
+                    "damped at {:.2} %, {:.1} times its structure's other modes (median {:.2} % \
+                     over {} mode{}), {} natural modes' spread of {:.1} times",
+                    100.0 * r.xi,
+                    r.xi / r.others_xi,
+                    100.0 * r.others_xi,
+                    r.count,
+                    if r.count == 1 { "" } else { "s" },
+                    if r.llr > 0.0 { "beyond" } else { "within" },
+                    c.relative_damping_ceiling
+                ),
+            });
+        }
         if let (Some(t), Some(fit_mac)) = (ceiling_llr, fit_mac) {
             let half_power = half_power_mac.map_or(String::new(), |h| {
                 format!("at its half-power points {h:.3}, ")
@@ -1743,8 +1860,9 @@ fn detect_on_modes(
         }
         // The lone mode decides by the unfitted ceiling, or by its fit (either ceiling or
         // its spectrum)…
-        let p = c.probability(llr);
-        let decides = p >= 0.5 && (unfitted_mac.is_some() || tested.is_some());
+        let p = c.probability(llr, stations);
+        let by_relative = relative.is_some_and(|r| r.llr > 0.0);
+        let decides = p >= 0.5 && (unfitted_mac.is_some() || tested.is_some() || by_relative);
         // …unless a pair beside it takes turns: then it is the drift's smear.
         if decides && let Some(d) = drift_smear(modal, signals, &best, &usable, m, &mut evidence, c)
         {
@@ -1753,18 +1871,25 @@ fn detect_on_modes(
                 ..d
             };
         }
-        if decides && unfitted_mac.is_some() {
+        if decides && (unfitted_mac.is_some() || (by_relative && tested.is_none())) {
+            let beyond = match (unfitted_mac, relative) {
+                (Some(_), _) => "beyond natural modes and the ceiling without a fit".to_string(),
+                (None, Some(r)) => format!(
+                    "{:.1} times its structure's other modes",
+                    r.xi / r.others_xi
+                ),
+                (None, None) => unreachable!("decided by the unfitted ceiling or the others"),
+            };
             return TmdDecision {
                 present: true,
                 probability: p,
                 verdict: Verdict::TuningUnknown,
                 reason: format!(
                     "no identified pair makes a TMD; the mode at {centre_hz:.2} Hz is damped at \
-                     {:.1} %, beyond natural modes and the ceiling without a fit: a merged pair, \
-                     whose spectrum the merged-pair test could not fit ({}), so the TMD's \
-                     frequency, mass and damping are not identified",
+                     {:.1} %, {beyond}: a merged pair, whose spectrum the merged-pair test could \
+                     not fit ({}), so the TMD's frequency, mass and damping are not identified",
                     100.0 * lone_xi,
-                    unfit.map_or("", |d| d.text())
+                    unfit.map_or("no stationary or free-decay spectrum", |d| d.text())
                 ),
                 log_likelihood_ratio: llr,
                 ..TmdDecision::undecided(String::new(), evidence)
@@ -1840,7 +1965,7 @@ fn detect_on_modes(
         }
         return TmdDecision {
             present: false,
-            probability: c.probability(llr),
+            probability: c.probability(llr, stations),
             verdict: Verdict::NoTmd,
             reason: if damped {
                 format!(
@@ -1865,7 +1990,7 @@ fn detect_on_modes(
     }
     let b = best.expect("a pair wins");
     evidence.extend(b.evidence.iter().cloned());
-    let p = c.probability(b.llr);
+    let p = c.probability(b.llr, stations);
     let present = p >= 0.5;
     let (lo_m, hi_m) = (&usable[b.low], &usable[b.high]);
     let pair_hz = Some((lo_m.frequency_hz, hi_m.frequency_hz));
@@ -1973,6 +2098,27 @@ fn tmd_found(
 
 #[cfg(test)]
 mod tests {
+    /// The relative damping: nothing within 4 times the other modes' median (USC footbridge
+    /// A's 17.26 Hz mode sits at 2.9 times), beyond it ((ln(r / 4)) / 0.15)², capped at 3;
+    /// the two-station and one-station calibrations share the decision threshold.
+    #[test]
+    fn the_relative_damping_speaks_only_beyond_natural_modes_spread() {
+        let c = super::DetectionCriteria::default();
+        assert_eq!(c.relative_damping_llr(0.0199, 0.0068), 0.0);
+        assert_eq!(c.relative_damping_llr(0.002, 0.01), 0.0);
+        assert_eq!(c.relative_damping_llr(0.039, 0.01), 0.0);
+        let by_hand = ((4.4f64 / 4.0).ln() / 0.15).powi(2);
+        assert!((c.relative_damping_llr(0.044, 0.01) - by_hand).abs() < 1e-12);
+        assert_eq!(c.relative_damping_llr(0.08, 0.01), 3.0);
+        let threshold = |stations| {
+            let (a, b) = c.calibration(stations);
+            -b / a
+        };
+        assert!((threshold(1) - threshold(2)).abs() < 1e-3);
+        assert!(c.probability(threshold(2) + 0.01, 3) > 0.5);
+        assert!(c.probability(threshold(1) - 0.01, 1) < 0.5);
+    }
+
     /// The four cases of the PSD split's evidence: beside the modes, a split that does not
     /// straddle the prior counts nothing, any other for a TMD only; alone, a split for a TMD
     /// (straddling, or the tail's without peaks) by its log-odds, anything else at −3.

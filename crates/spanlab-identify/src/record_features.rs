@@ -17,13 +17,13 @@ use crate::blind::{Estimate, F0Prior, TmdDecision};
 use crate::two_dof::single_mode_shape;
 
 /// The schema of the record-level table (in the Parquet metadata key `spanlab.schema`).
-pub const RECORD_SCHEMA: &str = "spanlab.record-features/5";
+pub const RECORD_SCHEMA: &str = "spanlab.record-features/6";
 
 /// Modes reported per record (ascending in frequency from the lowest in the band).
 pub const MODES_PER_RECORD: usize = 4;
 
 /// The tests of the blind decision that get an `llr_<test>` column, in order.
-pub const EVIDENCE_TESTS: [&str; 12] = [
+pub const EVIDENCE_TESTS: [&str; 13] = [
     "shape",
     "design",
     "damping",
@@ -34,6 +34,7 @@ pub const EVIDENCE_TESTS: [&str; 12] = [
     "psd-split",
     "single-mode",
     "damping-ceiling",
+    "relative-damping",
     "merged-pair",
     "modes",
 ];

@@ -87,6 +87,12 @@ pub struct IdentifySettings {
     /// pair merged into one mode
     /// ([`spanlab_identify::DetectionCriteria::natural_damping_ceiling`]). 1 turns that test off.
     pub natural_damping_ceiling: f64,
+    /// The factor within which natural modes of one structure are damped alike: a lone mode
+    /// damped beyond it times its other modes' median, with 2 or more stations, is read as
+    /// a TMD pair merged into one mode
+    /// ([`spanlab_identify::DetectionCriteria::relative_damping_ceiling`]). Raise it for a
+    /// structure whose modes are known to be damped unevenly; 1000 turns that test off.
+    pub relative_damping_ceiling: f64,
 }
 
 impl Default for IdentifySettings {
@@ -98,6 +104,7 @@ impl Default for IdentifySettings {
             band: [d.band_low, d.band_high],
             tail_s: d.tail_s,
             natural_damping_ceiling: DetectionCriteria::default().natural_damping_ceiling,
+            relative_damping_ceiling: DetectionCriteria::default().relative_damping_ceiling,
         }
     }
 }
@@ -358,6 +365,13 @@ impl WorkspaceConfig {
                  ratio, e.g. 0.03; 1 turns the damping ceiling off)"
             ));
         }
+        let relative = self.identify.relative_damping_ceiling;
+        if !(relative.is_finite() && (1.0..=1000.0).contains(&relative)) {
+            return Err(format!(
+                "identify.relative_damping_ceiling = {relative}: must lie in [1, 1000] (a factor \
+                 on the other modes' median damping, e.g. 3; 1000 turns the test off)"
+            ));
+        }
         let v = &self.visual;
         if !(v.min_fps.is_finite() && v.min_fps > 0.0 && v.min_fps <= 1000.0) {
             return Err(format!(
@@ -418,10 +432,12 @@ impl WorkspaceConfig {
             })
     }
 
-    /// The blind decision's criteria with the configured natural-damping ceiling.
+    /// The blind decision's criteria with the configured natural-damping and
+    /// relative-damping ceilings.
     pub fn detection_criteria(&self) -> DetectionCriteria {
         DetectionCriteria {
             natural_damping_ceiling: self.identify.natural_damping_ceiling,
+            relative_damping_ceiling: self.identify.relative_damping_ceiling,
             ..DetectionCriteria::default()
         }
     }
@@ -980,6 +996,8 @@ mod tests {
         assert!(e.contains("identify.f0_tolerance"), "{e}");
         let e = with(&["identify.natural_damping_ceiling=0"]).expect_err("ceiling");
         assert!(e.contains("identify.natural_damping_ceiling"), "{e}");
+        let e = with(&["identify.relative_damping_ceiling=0.5"]).expect_err("relative");
+        assert!(e.contains("identify.relative_damping_ceiling"), "{e}");
     }
 
     #[test]

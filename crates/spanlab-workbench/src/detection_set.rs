@@ -22,7 +22,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use spanlab_identify::{Evidence, Verdict, den_hartog, logistic};
+use spanlab_identify::{DetectionCriteria, Evidence, Verdict, den_hartog, logistic};
 use spanlab_model::{
     Ambient, Impulse, Labels, ModalMode, Scenario, Station, Structure, StructureKind, Tmd,
 };
@@ -837,6 +837,30 @@ pub fn decide_case(cfg: &WorkspaceConfig, case: &Case) -> Result<Outcome> {
     })
 }
 
+/// `criteria` with its two calibrations (one station; two or more) fitted on `outcomes`
+/// by [`calibrate`], each on its own station class (a class without decided outcomes
+/// keeps its calibration).
+pub fn calibrated(outcomes: &[Outcome], criteria: &DetectionCriteria) -> DetectionCriteria {
+    let fit = |one: bool| {
+        let class: Vec<Outcome> = outcomes
+            .iter()
+            .filter(|o| (o.family.stations < 2) == one && !o.undecided)
+            .cloned()
+            .collect();
+        (!class.is_empty()).then(|| calibrate(&class))
+    };
+    let mut c = criteria.clone();
+    if let Some((a, b)) = fit(true) {
+        c.calibration_slope_one_station = a;
+        c.calibration_offset_one_station = b;
+    }
+    if let Some((a, b)) = fit(false) {
+        c.calibration_slope = a;
+        c.calibration_offset = b;
+    }
+    c
+}
+
 /// Platt calibration σ(a·LLR + b) fitted by Newton's method on decided outcomes.
 pub fn calibrate(outcomes: &[Outcome]) -> (f64, f64) {
     let data: Vec<(f64, f64)> = outcomes
@@ -932,8 +956,10 @@ pub struct BoundRow {
 pub struct DetectionReport {
     /// Records.
     pub records: usize,
-    /// Calibration used (a, b).
+    /// Calibration used (a, b), records with two stations or more.
     pub calibration: (f64, f64),
+    /// Calibration used (a, b), one-station records.
+    pub calibration_one_station: (f64, f64),
     /// Accuracy by family, by station count, and (TMD and bare records with 2-3 stations)
     /// by [`Outcome::response_over_noise_db`].
     pub accuracy: Vec<AccuracyRow>,
@@ -972,13 +998,13 @@ const TMD_FAMILIES: [&str; 5] = ["light", "optimal", "detuned", "as-built", "bar
 /// A row of the report: its name and which outcomes it holds.
 type Group = (String, Box<dyn Fn(&Outcome) -> bool>);
 
-/// The report on `outcomes` with the calibration (a, b).
-pub fn report(outcomes: &[Outcome], (a, b): (f64, f64)) -> DetectionReport {
+/// The report on `outcomes` with the calibrations of `criteria`.
+pub fn report(outcomes: &[Outcome], criteria: &DetectionCriteria) -> DetectionReport {
     let p = |o: &Outcome| {
         if o.undecided {
             0.5
         } else {
-            logistic(a * o.llr + b)
+            criteria.probability(o.llr, o.family.stations)
         }
     };
     let right = |o: &Outcome| (p(o) > 0.5) == o.label;
@@ -1072,7 +1098,8 @@ pub fn report(outcomes: &[Outcome], (a, b): (f64, f64)) -> DetectionReport {
         .collect();
     DetectionReport {
         records: outcomes.len(),
-        calibration: (a, b),
+        calibration: criteria.calibration(2),
+        calibration_one_station: criteria.calibration(1),
         accuracy,
         expected_calibration_error: ece,
         reliability,

@@ -38,7 +38,7 @@ print("python read", t.num_rows, "rows and", hive.height, "sweep rows from", hiv
 import glob
 import pyarrow.dataset as ds
 for table, schema, rows in [("features", "spanlab.channel-features/2", None),
-                            ("record_features", "spanlab.record-features/5", spec["field_records"])]:
+                            ("record_features", "spanlab.record-features/6", spec["field_records"])]:
     root = spec["field"] + "/" + table
     files = sorted(glob.glob(root + "/shard=*/part-0.parquet"))
     assert len(files) == 2, files

@@ -200,7 +200,7 @@ fn record_level_tables_have_the_readme_columns_a_schema_version_and_the_truth() 
             .find(|(k, _)| k == SCHEMA_KEY)
             .map(|(_, v)| v.clone())
     };
-    assert_eq!(schema(&meta).as_deref(), Some("spanlab.record-features/5"));
+    assert_eq!(schema(&meta).as_deref(), Some("spanlab.record-features/6"));
     let (channels, meta) = read_parquet(&report.features).expect("read channel table");
     assert_eq!(schema(&meta).as_deref(), Some("spanlab.channel-features/2"));
     assert_eq!(column_names(&channels), readme_columns());
