@@ -201,7 +201,68 @@ fn neither_footbridge_carries_a_tmd() {
         assert!(!d.present && d.probability < 0.5, "{}: {d:#?}", run.title);
         assert_eq!(d.verdict, Verdict::NoTmd, "{}", run.title);
         assert!(!run.identification.as_ref().expect("id").tmd_present);
+        // A's lone mode, 17.26 Hz at 2.0 %, is 2.9 times its other modes' median: a bare
+        // span's spread, within the relative damping's ceiling (B has one station).
+        let relative: Vec<f64> = d
+            .evidence
+            .iter()
+            .filter(|e| e.test == "relative-damping")
+            .map(|e| e.llr)
+            .collect();
+        assert!(relative.iter().all(|&l| l == 0.0), "{}: {d:#?}", run.title);
     }
+}
+
+#[test]
+fn the_calibrations_are_fitted_per_station_class() {
+    use spanlab_identify::DetectionCriteria;
+    use spanlab_workbench::detection_set::{Family, calibrated};
+    // Labels drawn from σ(0.6·x + 0.3) on one-station records and σ(1.2·x + 0.9) on
+    // three-station ones: each class gets its own fit; a class without records keeps its own.
+    let draw = |k: usize, stations: usize, (a, b): (f64, f64)| {
+        let x = -8.0 + 16.0 * ((k as f64 * 0.618_034) % 1.0);
+        let u = (k as f64 * 0.754_877_666) % 1.0;
+        Outcome {
+            id: format!("{stations}-{k}"),
+            family: Family {
+                excitation: "ambient",
+                tmd: "bare",
+                close_modes: false,
+                stations,
+            },
+            label: u < 1.0 / (1.0 + (-(a * x + b)).exp()),
+            llr: x,
+            undecided: false,
+            verdict: Verdict::NoTmd,
+            f_tmd_hz: None,
+            mass_ratio: None,
+            truth: None,
+            prior_f0_hz: None,
+            evidence: Vec::new(),
+            spectrum_bound: None,
+            response_over_noise_db: None,
+        }
+    };
+    let one: Vec<Outcome> = (0..4000).map(|k| draw(k, 1, (0.6, 0.3))).collect();
+    let three: Vec<Outcome> = (0..4000).map(|k| draw(k, 3, (1.2, 0.9))).collect();
+    let both: Vec<Outcome> = one.iter().chain(&three).cloned().collect();
+    let base = DetectionCriteria::default();
+    let c = calibrated(&both, &base);
+    let close =
+        |(a, b): (f64, f64), (ta, tb): (f64, f64)| (a - ta).abs() < 0.1 && (b - tb).abs() < 0.15;
+    assert!(
+        close(c.calibration(1), (0.6, 0.3)),
+        "{:?}",
+        c.calibration(1)
+    );
+    assert!(
+        close(c.calibration(2), (1.2, 0.9)),
+        "{:?}",
+        c.calibration(2)
+    );
+    let only_one = calibrated(&one, &base);
+    assert_eq!(only_one.calibration(2), base.calibration(2));
+    assert!(close(only_one.calibration(1), (0.6, 0.3)));
 }
 
 #[test]
@@ -382,8 +443,7 @@ fn a_mass_crossing_a_bare_span_is_not_read_as_a_tmd_pair() {
     // them undecided (2 left). Since the set draws the second mode at 2.6-4.2 f1 instead of
     // 4 f1, that mode drifts under the mass too, and 2 more are called TMDs at it (at most 4
     // now, 3 before; on the development draw's 132 bare crossings 8 against 4). With the
-    // relative damping: 4 (3 before it; the mass smears the fundamental, which then looks
-    // damped beside the second mode, whose node is under the mass at mid-span).
+    // relative damping: 4, as before it.
     let outcomes = bare_spans(7, [0.0, 0.0, 1.0], 40, |_| {});
     let false_alarms = outcomes.iter().filter(found).count();
     let took_turns: Vec<_> = outcomes
@@ -649,7 +709,7 @@ fn tuned_tmds_of_one_to_ten_percent_are_found_by_their_merged_modes_damping() {
          positive by it)"
     );
     // Measured: 31 found, 19 by the ceiling, 18 with the ceilings and the relative damping
-    // off; no bare span called a TMD (32, 18 and 19 with the ceilings alone off, before the
+    // off; no bare span called a TMD (31, 18 and 18 with the ceilings alone off, before the
     // relative damping; 34, 18 and 23 before the set drew its higher mode).
     assert!(hits >= 30, "{hits} of 40 found");
     assert!(
@@ -704,7 +764,8 @@ fn a_lone_mode_damped_beyond_its_structures_other_modes_is_a_merged_pair() {
         on.iter().filter(|o| o.label).count(),
         on.iter().filter(|o| !o.label).count()
     );
-    // Measured: 151 (58) and 135 of 216; bare 7 (1) and 7 of 184. With the ceiling at 3
+    // Measured: 151 (58, 4 of them without a fit) and 135 of 216; bare 7 (1) and 7 of 184.
+    // With the ceiling at 3
     // times: 156 (71) and 9 (3).
     assert!(
         tmds >= tmds_off + 12,
@@ -722,9 +783,29 @@ fn a_lone_mode_damped_beyond_its_structures_other_modes_is_a_merged_pair() {
         bare_rel <= 4,
         "{bare_rel} bare called with the relative damping for them"
     );
-    // Without a merged-pair fit such a TMD has no estimates, and says why.
-    for o in on.iter().filter(|o| o.verdict == Verdict::TuningUnknown) {
+    // Without a merged-pair fit such a TMD has no estimates; some are decided that way.
+    let unfitted: Vec<&Outcome> = on
+        .iter()
+        .filter(|o| o.verdict == Verdict::TuningUnknown)
+        .filter(|o| spoke_for_tmd(&o.evidence, "relative-damping"))
+        .collect();
+    eprintln!("{} found by it without a fit", unfitted.len());
+    assert!(!unfitted.is_empty());
+    for o in &unfitted {
         assert!(o.f_tmd_hz.is_none() && o.mass_ratio.is_none(), "{}", o.id);
+    }
+    // The lone mode's evidence adds up to the record's log-likelihood ratio.
+    for o in on
+        .iter()
+        .filter(|o| o.evidence.iter().any(|e| e.test == "relative-damping") && !o.undecided)
+    {
+        let sum: f64 = o.evidence.iter().map(|e| e.llr).sum();
+        assert!(
+            (sum - o.llr).abs() < 1e-9,
+            "{}: {sum} against {}",
+            o.id,
+            o.llr
+        );
     }
 }
 

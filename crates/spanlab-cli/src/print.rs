@@ -336,7 +336,7 @@ pub fn detection_set(
     let spinner = log.spinner(&format!("drawing and deciding {n} records"));
     let outcomes = spec.evaluate(cfg, n)?;
     spinner.finish_and_clear();
-    let criteria = spanlab_identify::DetectionCriteria::default();
+    let criteria = cfg.detection_criteria();
     let criteria = if a.calibrate {
         calibrated(&outcomes, &criteria)
     } else {
@@ -352,7 +352,7 @@ pub fn detection_set(
         return json(&doc);
     }
     out!(
-        "{} records (seed {}, {}), calibration a = {:.3}, b = {:.3} (one station: {:.3}, {:.3}), {:.0} s",
+        "{} records (seed {}, {}), calibration a = {:.3}, b = {:.3} with 2-3 stations, {:.3}, {:.3} with one, {:.0} s",
         rep.records,
         spec.seed,
         match spec.prior_error {

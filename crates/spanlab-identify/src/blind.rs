@@ -87,8 +87,9 @@ pub struct DetectionCriteria {
     pub pair_damping_sigma: f64,
     /// Subtracted from a lone damped mode's evidence (it lacks the pair's support); a lone
     /// mode's damping evidence is also capped at 0, so its damping alone can raise doubt but
-    /// not decide, except beyond `natural_damping_ceiling` (`damping-ceiling`); its spectrum
-    /// may (`merged-pair`).
+    /// not decide, except beyond `natural_damping_ceiling` (`damping-ceiling`) or beyond
+    /// `relative_damping_ceiling` times its structure's other modes (`relative-damping`);
+    /// its spectrum may (`merged-pair`).
     pub single_mode_penalty: f64,
     /// The damping ceiling of natural modes as identified: the structure's own damping
     /// (at most `structure_damping_range`'s top, 2 %) times SSI's scatter on these records.
@@ -291,11 +292,14 @@ impl Default for DetectionCriteria {
             structure_damping_sigma: std::f64::consts::LN_2,
             relative_damping_min_stations: 2,
             relative_damping_ceiling: 4.0,
-            // Fitted by `spanlab detection-set datasets/tmd-detection.toml --calibrate` on
-            // the development draw (seed 1, 2000 records), before the one-station
-            // `spectrum` rule (`spectrum_min_stations`), and kept.
+            // Two stations or more: the slope fitted on the development draw (seed 1, 2000
+            // records) with the relative damping, the threshold −b/a held at the
+            // one-station calibration's (`--calibrate` fits both freely, a diagnostic).
             calibration_slope: 0.920,
             calibration_offset: 0.7135,
+            // One station: fitted by `spanlab detection-set datasets/tmd-detection.toml
+            // --calibrate` on the development draw before the one-station `spectrum` rule
+            // (`spectrum_min_stations`), and kept.
             calibration_slope_one_station: 0.713,
             calibration_offset_one_station: 0.553,
             tuning_tolerance: 0.05,
@@ -424,7 +428,7 @@ impl Serialize for Estimate {
 pub struct Evidence {
     /// One of [`crate::EVIDENCE_TESTS`]: `shape`, `design`, `damping`, `spectrum`,
     /// `trough`, `structure-damping`, `prior`, `psd-split`, `single-mode`, `damping-ceiling`,
-    /// `merged-pair` or `modes`; or `drift`, which adds nothing (its log-likelihood ratio is
+    /// `relative-damping`, `merged-pair` or `modes`; or `drift`, which adds nothing (its log-likelihood ratio is
     /// 0: a pair that drifts leaves the record undecided), so it has no column; or
     /// `model-updating`, the only test of `analyze --trace`'s decision
     /// ([`crate::updating`]), which has no column either (record rows describe the blind
@@ -642,6 +646,7 @@ fn other_modes_damping(
 /// [`DetectionCriteria::relative_damping_llr`]).
 #[derive(Debug, Clone, Copy)]
 struct RelativeDamping {
+    /// The term's log-likelihood ratio (0 within the ceiling).
     llr: f64,
     /// The lone mode's damping ratio.
     xi: f64,
@@ -1928,29 +1933,48 @@ fn detect_on_modes(
                     };
                 }
             }
-            let beyond = ceiling_llr.is_some_and(|x| x > 0.0);
+            // What the mode's damping said: beyond natural modes' ceiling (with one shape
+            // across its band), and/or beyond its structure's other modes.
+            let damped = match (ceiling_llr.is_some_and(|x| x > 0.0), by_relative) {
+                (true, true) => format!(
+                    "damped at {:.1} %, beyond natural modes, with one shape across its band, \
+                     and {:.1} times its structure's other modes",
+                    100.0 * lone_xi,
+                    relative.map_or(0.0, |r| r.xi / r.others_xi)
+                ),
+                (true, false) => format!(
+                    "damped at {:.1} %, beyond natural modes, with one shape across its band",
+                    100.0 * lone_xi
+                ),
+                (false, true) => format!(
+                    "damped at {:.1} %, {:.1} times its structure's other modes",
+                    100.0 * lone_xi,
+                    relative.map_or(0.0, |r| r.xi / r.others_xi)
+                ),
+                (false, false) => String::new(),
+            };
             let reason = if t > 0.0 {
                 format!(
                     "no identified pair makes a TMD; the spectrum about {centre_hz:.2} Hz fits a \
                          pair {:.2} / {:.2} Hz (merged, or one branch unresolved){}, which",
                     poles.f_low_hz,
                     poles.f_high_hz,
-                    if beyond {
-                        format!(
-                            ", and the mode is damped at {:.1} %, beyond natural modes",
-                            100.0 * lone_xi
-                        )
-                    } else {
+                    if damped.is_empty() {
                         String::new()
+                    } else {
+                        format!(", and the mode is {damped}")
                     }
                 )
             } else {
                 format!(
-                    "no identified pair makes a TMD; the mode at {centre_hz:.2} Hz is damped at \
-                         {:.1} %, beyond natural modes, with one shape across its band: a merged \
-                         pair; the pair fitted about it, {:.2} / {:.2} Hz (rough: one mode fits \
-                         the spectrum as well),",
-                    100.0 * lone_xi,
+                    "no identified pair makes a TMD; the mode at {centre_hz:.2} Hz is {}: a \
+                         merged pair; the pair fitted about it, {:.2} / {:.2} Hz (rough: one \
+                         mode fits the spectrum as well),",
+                    if damped.is_empty() {
+                        format!("damped at {:.1} %", 100.0 * lone_xi)
+                    } else {
+                        damped
+                    },
                     poles.f_low_hz,
                     poles.f_high_hz
                 )
@@ -2100,7 +2124,8 @@ fn tmd_found(
 mod tests {
     /// The relative damping: nothing within 4 times the other modes' median (USC footbridge
     /// A's 17.26 Hz mode sits at 2.9 times), beyond it ((ln(r / 4)) / 0.15)², capped at 3;
-    /// the two-station and one-station calibrations share the decision threshold.
+    /// the calibrations keep a lone damped mode without more evidence under one half and
+    /// share the decision threshold.
     #[test]
     fn the_relative_damping_speaks_only_beyond_natural_modes_spread() {
         let c = super::DetectionCriteria::default();
@@ -2110,13 +2135,16 @@ mod tests {
         let by_hand = ((4.4f64 / 4.0).ln() / 0.15).powi(2);
         assert!((c.relative_damping_llr(0.044, 0.01) - by_hand).abs() < 1e-12);
         assert_eq!(c.relative_damping_llr(0.08, 0.01), 3.0);
+        // A lone damped mode with nothing more (the single-mode cap) stays under one half
+        // with either calibration, and both call a TMD from the same LLR on.
+        for stations in [1, 2, 3] {
+            assert!(c.probability(-c.single_mode_penalty, stations) < 0.5);
+        }
         let threshold = |stations| {
             let (a, b) = c.calibration(stations);
             -b / a
         };
         assert!((threshold(1) - threshold(2)).abs() < 1e-3);
-        assert!(c.probability(threshold(2) + 0.01, 3) > 0.5);
-        assert!(c.probability(threshold(1) - 0.01, 1) < 0.5);
     }
 
     /// The four cases of the PSD split's evidence: beside the modes, a split that does not

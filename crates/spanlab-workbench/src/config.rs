@@ -369,7 +369,7 @@ impl WorkspaceConfig {
         if !(relative.is_finite() && (1.0..=1000.0).contains(&relative)) {
             return Err(format!(
                 "identify.relative_damping_ceiling = {relative}: must lie in [1, 1000] (a factor \
-                 on the other modes' median damping, e.g. 3; 1000 turns the test off)"
+                 on the other modes' median damping, e.g. 4; 1000 turns the test off)"
             ));
         }
         let v = &self.visual;

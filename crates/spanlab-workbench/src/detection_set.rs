@@ -838,8 +838,9 @@ pub fn decide_case(cfg: &WorkspaceConfig, case: &Case) -> Result<Outcome> {
 }
 
 /// `criteria` with its two calibrations (one station; two or more) fitted on `outcomes`
-/// by [`calibrate`], each on its own station class (a class without decided outcomes
-/// keeps its calibration).
+/// by [`calibrate`], each freely on its own station class (a class without decided
+/// outcomes keeps its calibration). A diagnostic: the shipped two-station calibration is
+/// fitted with its threshold held (see `DetectionCriteria::calibration_slope`).
 pub fn calibrated(outcomes: &[Outcome], criteria: &DetectionCriteria) -> DetectionCriteria {
     let fit = |one: bool| {
         let class: Vec<Outcome> = outcomes
@@ -956,7 +957,8 @@ pub struct BoundRow {
 pub struct DetectionReport {
     /// Records.
     pub records: usize,
-    /// Calibration used (a, b), records with two stations or more.
+    /// Calibration used (a, b), records with two stations or more (the JSON key
+    /// `calibration`; before per-class calibrations, every record's).
     pub calibration: (f64, f64),
     /// Calibration used (a, b), one-station records.
     pub calibration_one_station: (f64, f64),
