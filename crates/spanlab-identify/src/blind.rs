@@ -428,8 +428,9 @@ impl Serialize for Estimate {
 pub struct Evidence {
     /// One of [`crate::EVIDENCE_TESTS`]: `shape`, `design`, `damping`, `spectrum`,
     /// `trough`, `structure-damping`, `prior`, `psd-split`, `single-mode`, `damping-ceiling`,
-    /// `relative-damping`, `merged-pair` or `modes`; or `drift`, which adds nothing (its log-likelihood ratio is
-    /// 0: a pair that drifts leaves the record undecided), so it has no column; or
+    /// `relative-damping`, `merged-pair` or `modes`; or `drift`, which adds nothing (its
+    /// log-likelihood ratio is 0: a pair that drifts leaves the record undecided), so it has
+    /// no column; or
     /// `model-updating`, the only test of `analyze --trace`'s decision
     /// ([`crate::updating`]), which has no column either (record rows describe the blind
     /// decision).
@@ -1621,10 +1622,9 @@ fn detect_on_modes(
     // the likeliest pair wins whatever it says. (Fitting it about every mode, and about the
     // strongest peak no mode explains, was tried on the development draw: it found as many
     // TMDs on the wrong mode as on the right one, and called more bare spans TMDs.)
-    // The lone mode's evidence without its spectrum: its damping (capped at 0, or against
-    // its structure's other modes), less the penalty.
-    // With two stations or more and other modes beside it, the lone mode's damping is
-    // also weighed against its own structure's (`relative-damping`).
+    // The lone mode's evidence without its spectrum: its damping, capped at 0, and (with two
+    // stations or more and other modes beside it) its damping against its own structure's
+    // (`relative-damping`), less the penalty.
     let relative = lone
         .filter(|_| stations >= c.relative_damping_min_stations)
         .and_then(|m| {
