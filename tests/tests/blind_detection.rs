@@ -213,38 +213,46 @@ fn neither_footbridge_carries_a_tmd() {
     }
 }
 
+/// Outcome `k` of a synthetic draw of `stations` stations whose label is drawn from
+/// σ(a·x + b) at LLR x by a fixed quasi-random sequence (x over −8 to 8).
+fn logistic_outcome(k: usize, stations: usize, (a, b): (f64, f64)) -> Outcome {
+    use spanlab_workbench::detection_set::Family;
+    let x = -8.0 + 16.0 * ((k as f64 * 0.618_034) % 1.0);
+    let u = (k as f64 * 0.754_877_666) % 1.0;
+    Outcome {
+        id: format!("{stations}-{k}"),
+        family: Family {
+            excitation: "ambient",
+            tmd: "bare",
+            close_modes: false,
+            stations,
+        },
+        label: u < 1.0 / (1.0 + (-(a * x + b)).exp()),
+        llr: x,
+        undecided: false,
+        verdict: Verdict::NoTmd,
+        f_tmd_hz: None,
+        mass_ratio: None,
+        truth: None,
+        prior_f0_hz: None,
+        evidence: Vec::new(),
+        spectrum_bound: None,
+        response_over_noise_db: None,
+    }
+}
+
 #[test]
 fn the_calibrations_are_fitted_per_station_class() {
     use spanlab_identify::DetectionCriteria;
-    use spanlab_workbench::detection_set::{Family, calibrated};
+    use spanlab_workbench::detection_set::calibrated;
     // Labels drawn from σ(0.6·x + 0.3) on one-station records and σ(1.2·x + 0.9) on
     // three-station ones: each class gets its own fit; a class without records keeps its own.
-    let draw = |k: usize, stations: usize, (a, b): (f64, f64)| {
-        let x = -8.0 + 16.0 * ((k as f64 * 0.618_034) % 1.0);
-        let u = (k as f64 * 0.754_877_666) % 1.0;
-        Outcome {
-            id: format!("{stations}-{k}"),
-            family: Family {
-                excitation: "ambient",
-                tmd: "bare",
-                close_modes: false,
-                stations,
-            },
-            label: u < 1.0 / (1.0 + (-(a * x + b)).exp()),
-            llr: x,
-            undecided: false,
-            verdict: Verdict::NoTmd,
-            f_tmd_hz: None,
-            mass_ratio: None,
-            truth: None,
-            prior_f0_hz: None,
-            evidence: Vec::new(),
-            spectrum_bound: None,
-            response_over_noise_db: None,
-        }
-    };
-    let one: Vec<Outcome> = (0..4000).map(|k| draw(k, 1, (0.6, 0.3))).collect();
-    let three: Vec<Outcome> = (0..4000).map(|k| draw(k, 3, (1.2, 0.9))).collect();
+    let one: Vec<Outcome> = (0..4000)
+        .map(|k| logistic_outcome(k, 1, (0.6, 0.3)))
+        .collect();
+    let three: Vec<Outcome> = (0..4000)
+        .map(|k| logistic_outcome(k, 3, (1.2, 0.9)))
+        .collect();
     let both: Vec<Outcome> = one.iter().chain(&three).cloned().collect();
     let base = DetectionCriteria::default();
     let c = calibrated(&both, &base);
@@ -267,36 +275,10 @@ fn the_calibrations_are_fitted_per_station_class() {
 
 #[test]
 fn the_calibration_fit_recovers_a_known_logistic() {
-    use spanlab_workbench::detection_set::{Family, calibrate};
+    use spanlab_workbench::detection_set::calibrate;
     // Labels drawn from σ(0.8·x − 0.5) by a fixed quasi-random sequence: the fit returns it.
     let (a, b) = (0.8, -0.5);
-    let outcomes: Vec<Outcome> = (0..4000)
-        .map(|k| {
-            let x = -8.0 + 16.0 * ((k as f64 * 0.618_034) % 1.0);
-            let u = (k as f64 * 0.754_877_666) % 1.0;
-            let p = 1.0 / (1.0 + (-(a * x + b)).exp());
-            Outcome {
-                id: k.to_string(),
-                family: Family {
-                    excitation: "ambient",
-                    tmd: "bare",
-                    close_modes: false,
-                    stations: 2,
-                },
-                label: u < p,
-                llr: x,
-                undecided: false,
-                verdict: Verdict::NoTmd,
-                f_tmd_hz: None,
-                mass_ratio: None,
-                truth: None,
-                prior_f0_hz: None,
-                evidence: Vec::new(),
-                spectrum_bound: None,
-                response_over_noise_db: None,
-            }
-        })
-        .collect();
+    let outcomes: Vec<Outcome> = (0..4000).map(|k| logistic_outcome(k, 2, (a, b))).collect();
     let (fa, fb) = calibrate(&outcomes);
     assert!((fa - a).abs() < 0.08 && (fb - b).abs() < 0.12, "{fa} {fb}");
 }

@@ -657,6 +657,13 @@ struct RelativeDamping {
     count: usize,
 }
 
+impl RelativeDamping {
+    /// The lone mode's damping over the other modes' median.
+    fn ratio(&self) -> f64 {
+        self.xi / self.others_xi
+    }
+}
+
 /// The structural damping ratios the inversion tries: [`STRUCTURE_DAMPING_STEPS`]
 /// log-spaced over the criteria's range, and the other modes' median when there is one.
 fn structure_damping_trials(hint: Option<f64>, c: &DetectionCriteria) -> Vec<f64> {
@@ -1638,8 +1645,9 @@ fn detect_on_modes(
                 count,
             })
         });
-    let lone_base = lone_damping_llr
-        .map(|l| l.min(0.0) + relative.map_or(0.0, |r| r.llr) - c.single_mode_penalty);
+    // The `single-mode` evidence: the damping term capped at 0, less the penalty.
+    let single_llr = lone_damping_llr.map(|l| l.min(0.0) - c.single_mode_penalty);
+    let lone_base = single_llr.map(|l| l + relative.map_or(0.0, |r| r.llr));
     let lone_xi = lone.and_then(|m| m.damping_ratio).unwrap_or(0.0);
     let ceiling_best = if stations >= 2 {
         c.ceiling_llr(lone_xi)
@@ -1765,9 +1773,8 @@ fn detect_on_modes(
         let damped = lone_damping_llr.is_some_and(|l| l > 0.0);
         evidence.push(Evidence {
             test: "single-mode",
-            // The lone mode's own share: its damping, capped, less the penalty (the
-            // relative damping's term apart, below).
-            llr: lone_base.map_or(llr, |b| b - relative.map_or(0.0, |r| r.llr)),
+            // The lone mode's own share (the relative damping's term apart, below).
+            llr: single_llr.unwrap_or(llr),
             says: format!(
                 "no pair; the most damped mode, {:.2} Hz at {:.2} %, read as a merged pair{}",
                 m.frequency_hz,
@@ -1789,7 +1796,7 @@ fn detect_on_modes(
                     "damped at {:.2} %, {:.1} times its structure's other modes (median {:.2} % \
                      over {} mode{}), {} natural modes' spread of {:.1} times",
                     100.0 * r.xi,
-                    r.xi / r.others_xi,
+                    r.ratio(),
                     100.0 * r.others_xi,
                     r.count,
                     if r.count == 1 { "" } else { "s" },
@@ -1877,13 +1884,12 @@ fn detect_on_modes(
             };
         }
         if decides && (unfitted_mac.is_some() || (by_relative && tested.is_none())) {
-            let beyond = match (unfitted_mac, relative) {
-                (Some(_), _) => "beyond natural modes and the ceiling without a fit".to_string(),
-                (None, Some(r)) => format!(
-                    "{:.1} times its structure's other modes",
-                    r.xi / r.others_xi
-                ),
-                (None, None) => unreachable!("decided by the unfitted ceiling or the others"),
+            // Decided by the unfitted ceiling, else by the relative damping.
+            let beyond = match relative {
+                Some(r) if unfitted_mac.is_none() => {
+                    format!("{:.1} times its structure's other modes", r.ratio())
+                }
+                _ => "beyond natural modes and the ceiling without a fit".to_string(),
             };
             return TmdDecision {
                 present: true,
@@ -1935,46 +1941,33 @@ fn detect_on_modes(
             }
             // What the mode's damping said: beyond natural modes' ceiling (with one shape
             // across its band), and/or beyond its structure's other modes.
-            let damped = match (ceiling_llr.is_some_and(|x| x > 0.0), by_relative) {
-                (true, true) => format!(
-                    "damped at {:.1} %, beyond natural modes, with one shape across its band, \
-                     and {:.1} times its structure's other modes",
-                    100.0 * lone_xi,
-                    relative.map_or(0.0, |r| r.xi / r.others_xi)
-                ),
-                (true, false) => format!(
-                    "damped at {:.1} %, beyond natural modes, with one shape across its band",
-                    100.0 * lone_xi
-                ),
-                (false, true) => format!(
-                    "damped at {:.1} %, {:.1} times its structure's other modes",
-                    100.0 * lone_xi,
-                    relative.map_or(0.0, |r| r.xi / r.others_xi)
-                ),
-                (false, false) => String::new(),
-            };
+            let mut said = Vec::new();
+            if ceiling_llr.is_some_and(|x| x > 0.0) {
+                said.push("beyond natural modes, with one shape across its band".to_string());
+            }
+            if let Some(r) = relative.filter(|r| r.llr > 0.0) {
+                said.push(format!(
+                    "{:.1} times its structure's other modes",
+                    r.ratio()
+                ));
+            }
+            let damped_at = format!("damped at {:.1} %", 100.0 * lone_xi);
+            let damping_says =
+                (!said.is_empty()).then(|| format!("{damped_at}, {}", said.join(", and ")));
             let reason = if t > 0.0 {
                 format!(
                     "no identified pair makes a TMD; the spectrum about {centre_hz:.2} Hz fits a \
                          pair {:.2} / {:.2} Hz (merged, or one branch unresolved){}, which",
                     poles.f_low_hz,
                     poles.f_high_hz,
-                    if damped.is_empty() {
-                        String::new()
-                    } else {
-                        format!(", and the mode is {damped}")
-                    }
+                    damping_says.map_or(String::new(), |d| format!(", and the mode is {d}"))
                 )
             } else {
                 format!(
                     "no identified pair makes a TMD; the mode at {centre_hz:.2} Hz is {}: a \
                          merged pair; the pair fitted about it, {:.2} / {:.2} Hz (rough: one \
                          mode fits the spectrum as well),",
-                    if damped.is_empty() {
-                        format!("damped at {:.1} %", 100.0 * lone_xi)
-                    } else {
-                        damped
-                    },
+                    damping_says.unwrap_or(damped_at),
                     poles.f_low_hz,
                     poles.f_high_hz
                 )

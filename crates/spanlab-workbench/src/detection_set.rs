@@ -843,12 +843,11 @@ pub fn decide_case(cfg: &WorkspaceConfig, case: &Case) -> Result<Outcome> {
 /// fitted with its threshold held (see `DetectionCriteria::calibration_slope`).
 pub fn calibrated(outcomes: &[Outcome], criteria: &DetectionCriteria) -> DetectionCriteria {
     let fit = |one: bool| {
-        let class: Vec<Outcome> = outcomes
+        let mut class = outcomes
             .iter()
             .filter(|o| (o.family.stations < 2) == one && !o.undecided)
-            .cloned()
-            .collect();
-        (!class.is_empty()).then(|| calibrate(&class))
+            .peekable();
+        class.peek().is_some().then(|| calibrate(class))
     };
     let mut c = criteria.clone();
     if let Some((a, b)) = fit(true) {
@@ -863,9 +862,9 @@ pub fn calibrated(outcomes: &[Outcome], criteria: &DetectionCriteria) -> Detecti
 }
 
 /// Platt calibration σ(a·LLR + b) fitted by Newton's method on decided outcomes.
-pub fn calibrate(outcomes: &[Outcome]) -> (f64, f64) {
+pub fn calibrate<'a>(outcomes: impl IntoIterator<Item = &'a Outcome>) -> (f64, f64) {
     let data: Vec<(f64, f64)> = outcomes
-        .iter()
+        .into_iter()
         .filter(|o| !o.undecided)
         .map(|o| (o.llr.clamp(-30.0, 30.0), f64::from(u8::from(o.label))))
         .collect();
