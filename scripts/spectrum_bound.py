@@ -2,8 +2,10 @@
 """What an ideal lone-mode spectrum test could find on a detection-set draw.
 
 Reads the outcomes JSON of `spanlab detection-set ... --out FILE.json` and, for its ambient
-records with 2-3 stations, the `spectrum_bound` of each: the `merged-pair` fit's
-log-likelihood gain G on the record's expected spectrum (nats). Were the fitted lines
+records and hammer tests with 2-3 stations (each excitation on its own), the
+`spectrum_bound` of each: the `merged-pair` fit's log-likelihood gain G on the record's
+expected spectrum (nats; a hammer test's: its free decay's whole-record DFT, whose lines
+weigh as the test weighs them). Were the fitted lines
 independent and the single mode nested in the pair, twice the fitted pair's gain would be
 chi-squared with 3 degrees of freedom on a bare span and noncentral with noncentrality 2G on
 a TMD (Wilks). Neither holds exactly: neighbouring Hann cells correlate, which inflates the
@@ -34,11 +36,16 @@ def probability(o, a, b):
 def main(path):
     with open(path) as f:
         doc = json.load(f)
+    for excitation in ["ambient", "hammer"]:
+        report(doc, path, excitation)
+
+
+def report(doc, path, excitation):
     a, b = doc["summary"]["report"]["calibration"]
     records = []
     for o in doc["outcomes"]:
         bound = o.get("spectrum_bound")
-        if bound is None or o["family"]["stations"] < 2:
+        if bound is None or o["family"]["stations"] < 2 or o["family"]["excitation"] != excitation:
             continue
         right = (probability(o, a, b) > 0.5) == o["label"]
         records.append((o, bound, right))
@@ -58,7 +65,9 @@ def main(path):
         threshold = chi2.isf(fa, 3)
         return ncx2.sf(threshold, 3, 2.0 * gain / scale) if gain > 0 else fa
 
-    print(f"ambient records, 2-3 stations ({path}, calibration a = {a:.3f}, b = {b:.3f})")
+    if not records:
+        return
+    print(f"{excitation} records, 2-3 stations ({path}, calibration a = {a:.3f}, b = {b:.3f})")
     print(
         f"bare spans ({len(excess)} fitted): record's statistic less the expected, quartiles "
         f"{q(0.25):.2f}, {q(0.5):.2f}, {q(0.75):.2f} (chi2(3)/2: {chi2.ppf(0.25, 3) / 2:.2f}, "

@@ -1,23 +1,35 @@
 //! The spectrum bound (`spanlab_workbench::detectability`): the `merged-pair` test on an
 //! ambient record's expected spectrum, from the drawn system's closed-form cross-spectra,
-//! against the same test on the record the solver simulated and the sensors measured.
+//! and on a hammer test's, from its noise-free decay, against the same test on the record
+//! the solver simulated and the sensors measured.
 
 use std::path::PathBuf;
 
 use spanlab_workbench::WorkspaceConfig;
 use spanlab_workbench::detection_set::{DetectionSetSpec, Outcome};
 
-/// Ambient records of the development set's structures and TMDs, 2-3 stations, drawn with
-/// `seed`: `n` with a TMD when `tmds`, else `n` bare.
-fn ambient_draw(seed: u64, tmds: bool, n: usize) -> Vec<Outcome> {
+/// Records of the development set's structures and TMDs, 2-3 stations, of one excitation
+/// (`weights`: ambient, hammer, crossing), drawn with `seed`: `n` with a TMD when `tmds`,
+/// else `n` bare.
+fn draw(weights: [f64; 3], seed: u64, tmds: bool, n: usize) -> Vec<Outcome> {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../datasets/tmd-detection.toml");
     let mut spec = DetectionSetSpec::read(&path).expect("spec");
     spec.seed = seed;
     let r = &mut spec.ranges;
-    r.excitation_weights = [1.0, 0.0, 0.0];
+    r.excitation_weights = weights;
     r.stations = vec![2, 3];
     r.tmd_fraction = if tmds { 1.0 } else { 0.0 };
     spec.evaluate(&WorkspaceConfig::default(), n).expect("draw")
+}
+
+/// Ambient records (see [`draw`]).
+fn ambient_draw(seed: u64, tmds: bool, n: usize) -> Vec<Outcome> {
+    draw([1.0, 0.0, 0.0], seed, tmds, n)
+}
+
+/// Hammer tests (see [`draw`]).
+fn hammer_draw(seed: u64, tmds: bool, n: usize) -> Vec<Outcome> {
+    draw([0.0, 1.0, 0.0], seed, tmds, n)
 }
 
 /// (expected statistic, the record's statistic at the same peak) where both fits ran.
@@ -55,18 +67,22 @@ fn the_expected_spectrum_predicts_the_merged_pair_test_on_the_records() {
     assert!((0.4..=3.0).contains(&median), "{excess:?}");
     // Where the expected spectrum shows the TMD plainly, the record shows it at that peak;
     // where it does not, the record rarely does.
-    let tmd_pairs = pairs(&tmds);
+    let seen = plain_and_hidden(&pairs(&tmds), 10);
+    eprintln!("ambient records: {seen}; bare excess median {median:.2}");
+}
+
+/// Of TMDs whose expected statistic exceeds 5 (plain), at least 80 % positive on their
+/// records at that peak; of those under −3 (hidden), at most 25 %; at least `min_plain` plain
+/// and 10 hidden among `tmd_pairs` (expected, record's statistic). What was seen, in words.
+fn plain_and_hidden(tmd_pairs: &[(f64, f64)], min_plain: usize) -> String {
     let plain: Vec<&(f64, f64)> = tmd_pairs.iter().filter(|(e, _)| *e > 5.0).collect();
     let hidden: Vec<&(f64, f64)> = tmd_pairs.iter().filter(|(e, _)| *e < -3.0).collect();
-    assert!(plain.len() >= 10 && hidden.len() >= 10, "{tmd_pairs:?}");
+    assert!(
+        plain.len() >= min_plain && hidden.len() >= 10,
+        "{tmd_pairs:?}"
+    );
     let plain_seen = plain.iter().filter(|(_, r)| *r > 0.0).count();
     let hidden_seen = hidden.iter().filter(|(_, r)| *r > 0.0).count();
-    eprintln!(
-        "{plain_seen} of {} TMDs plain in the expected spectrum positive on their records, \
-         {hidden_seen} of {} hidden; bare excess median {median:.2}",
-        plain.len(),
-        hidden.len()
-    );
     assert!(
         plain_seen as f64 >= 0.8 * plain.len() as f64,
         "{plain_seen} of {} plain TMDs positive on their records",
@@ -77,6 +93,12 @@ fn the_expected_spectrum_predicts_the_merged_pair_test_on_the_records() {
         "{hidden_seen} of {} hidden TMDs positive on their records",
         hidden.len()
     );
+    format!(
+        "{plain_seen} of {} TMDs plain in the expected spectrum positive on their records, \
+         {hidden_seen} of {} hidden",
+        plain.len(),
+        hidden.len()
+    )
 }
 
 #[test]
@@ -102,5 +124,47 @@ fn the_expected_first_singular_value_is_the_records_mean() {
     assert!(
         outside <= ratios.len() / 20,
         "{outside} outside 0.85-1.15: {ratios:?}"
+    );
+}
+
+#[test]
+fn the_expected_free_decay_predicts_the_records_spectrum_and_test() {
+    // Seed 23: not a draw anything was tuned on.
+    let bare = hammer_draw(23, false, 40);
+    let tmds = hammer_draw(23, true, 80);
+    assert!(
+        bare.iter().chain(&tmds).all(|o| o.spectrum_bound.is_some()),
+        "every hammer test gets a bound"
+    );
+    // The record's whole-record s₁ over the fitted band against the expected one (the
+    // noise-free decay through the sensor, cut and decimated as the modal analysis cut the
+    // record, plus the stations' noise density): on the decay's lines the noise only
+    // scatters, so the median ratio sits near 1 (seed 2's 470 hammer tests: 0.94-1.02 for
+    // 90 % of them, median 0.995).
+    let ratios: Vec<f64> = bare
+        .iter()
+        .chain(&tmds)
+        .filter_map(|o| o.spectrum_bound.as_ref()?.record_over_expected)
+        .collect();
+    assert!(ratios.len() >= 60, "{ratios:?}");
+    let outside = ratios.iter().filter(|r| !(0.9..=1.1).contains(*r)).count();
+    assert!(
+        outside <= ratios.len() / 20,
+        "{outside} outside 0.9-1.1: {ratios:?}"
+    );
+    // A bare span's expected decay is one mode's: a pair gains less than the penalty on it.
+    let bare_pairs = pairs(&bare);
+    assert!(bare_pairs.len() >= 8, "{bare_pairs:?}");
+    assert!(
+        bare_pairs.iter().all(|(e, _)| *e <= 0.0),
+        "bare spans whose expected decay reads as a pair: {bare_pairs:?}"
+    );
+    // Where the expected decay shows the TMD plainly, the record shows it at that peak;
+    // where it does not, the record rarely does.
+    let seen = plain_and_hidden(&pairs(&tmds), 5);
+    eprintln!(
+        "hammer tests: {seen}; {} bare fitted; ratios {outside} of {} outside 0.9-1.1",
+        bare_pairs.len(),
+        ratios.len()
     );
 }

@@ -418,17 +418,19 @@ pub fn detection_set(
         pct(rep.mass_ratio_median_abs_error)
     );
     out!(
-        "ambient records, 2-3 stations, by the merged-pair statistic on their expected \
-         spectrum (> 0: the spectrum's shape shows the TMD; on record: the record's own \
-         statistic at that peak > 0):"
+        "ambient records and hammer tests, 2-3 stations, by the merged-pair statistic on \
+         their expected spectrum (the Welch average's; the free decay's whole-record DFT's. \
+         > 0: the spectrum's shape shows the TMD; on record: the record's own statistic at \
+         that peak > 0):"
     );
     // One format for the header and the rows.
     macro_rules! bound_row {
         ($($cell:expr),+) => {
-            out!("{:<10} {:>8} {:>9} {:>10} {:>8} {:>9} {:>8} {:>10}", $($cell),+)
+            out!("{:<10} {:<10} {:>8} {:>9} {:>10} {:>8} {:>9} {:>8} {:>10}", $($cell),+)
         };
     }
     bound_row!(
+        "excitation",
         "family",
         "records",
         "stat > 0",
@@ -440,6 +442,7 @@ pub fn detection_set(
     );
     for b in &rep.spectrum_bound {
         bound_row!(
+            b.excitation,
             b.family,
             b.records,
             b.positive,

@@ -1,6 +1,6 @@
-//! What an ambient record's spectrum could tell at best: the blind decision's `merged-pair`
-//! fit ([`spanlab_identify::merged_pair`]) on the record's *expected* first singular value
-//! instead of its Welch estimate.
+//! What an ambient record's spectrum, or a hammer test's, could tell at best: the blind
+//! decision's `merged-pair` fit ([`spanlab_identify::merged_pair`]) on the record's
+//! *expected* first singular value instead of its estimate.
 //!
 //! The expected cross-spectral matrix at the stations is the closed form H G_FF Hᴴ of the
 //! drawn system ([`spanlab_model::frf::ambient_acceleration_csd`]) smoothed by the Welch
@@ -25,6 +25,16 @@
 //! mass range, so the χ² is a guide, not exact; and one line per resolution cell overstates
 //! the lines' independence, since neighbouring Hann cells correlate: on the development set
 //! the bonus is spread 1.3–1.9 times wider).
+//!
+//! On a hammer test the test reads one spectrum, the whole-record DFT of the free decay from a
+//! second before its loudest second ([`spanlab_modal::free_decay_spectrum`]). Its
+//! cross-spectral matrix is one outer product (x + n)(x + n)ᴴ of the decay's lines x and the
+//! noise's n, so its first singular value is ‖x + n‖², whose expectation is ‖x‖² + L S: the
+//! noise-free decay's own s₁ (the solver's accelerations through the sensor without its
+//! noise, cut and decimated as the modal analysis cut and decimated the record) plus the L
+//! stations' noise density S. Its lines weigh as the test weighs them
+//! (`merged_decay_degrees` with two stations or more, 1 with one), and the fit's
+//! log-likelihood is again linear in the lines, so the same reading holds.
 
 use nalgebra::DMatrix;
 use rand::SeedableRng;
@@ -33,9 +43,10 @@ use rand_distr::{Distribution, StandardNormal};
 use serde::Serialize;
 use spanlab_identify::DetectionCriteria;
 use spanlab_identify::merged_pair::{band_short_of_neighbours, fit_merged_pair};
-use spanlab_modal::{Excitation, ModalResult, SingularSpectrum};
+use spanlab_modal::{Excitation, ModalResult, SingularSpectrum, free_decay_spectrum};
 use spanlab_model::System;
 use spanlab_model::frf::{C64, ambient_acceleration_csd};
+use spanlab_signal::sensor::{SensorModel, decimate};
 
 use crate::detection_set::Case;
 use crate::error::{Result, invalid};
@@ -207,18 +218,7 @@ fn bound(case: &Case, modal: &ModalResult, c: &DetectionCriteria) -> Result<Spec
         .map(|(_, place, _)| system.modes.phi_of("stations", place))
         .collect::<std::result::Result<_, _>>()?;
     let phis: Vec<&[f64]> = phis.iter().map(Vec::as_slice).collect();
-    let f_modes: Vec<f64> = scenario
-        .structure
-        .modes
-        .iter()
-        .map(|m| m.frequency_hz)
-        .collect();
-    let f1 = *f_modes
-        .first()
-        .ok_or_else(|| invalid(format!("{}: the structure has no mode", case.id)))?;
-    // The band the drawn structure's other modes leave (the test cuts it at the identified
-    // ones).
-    let (below, above) = band_short_of_neighbours(f1, f_modes[1..].iter().copied(), modal.band_hz);
+    let (f1, (below, above)) = drawn_band(case, modal)?;
     let sp = &modal.spectrum;
     let step_hz = sp.resolution_hz / KERNEL_STEPS_PER_CELL as f64;
     if !(step_hz.is_finite() && step_hz > 0.0 && sp.padding >= 1) {
@@ -256,6 +256,40 @@ fn bound(case: &Case, modal: &ModalResult, c: &DetectionCriteria) -> Result<Spec
             expected_first_eigenvalue(&g, segments, draws, &mut rng)
         })
         .collect();
+    Ok(fit_expected(sp, s1, f1, (below, above), None, c))
+}
+
+/// The drawn structure's first mode f1, Hz, and the band its other modes leave about it
+/// within `modal`'s band (the test cuts it at the identified ones).
+fn drawn_band(case: &Case, modal: &ModalResult) -> Result<(f64, (f64, f64))> {
+    let f_modes: Vec<f64> = case
+        .scenario
+        .structure
+        .modes
+        .iter()
+        .map(|m| m.frequency_hz)
+        .collect();
+    let f1 = *f_modes
+        .first()
+        .ok_or_else(|| invalid(format!("{}: the structure has no mode", case.id)))?;
+    Ok((
+        f1,
+        band_short_of_neighbours(f1, f_modes[1..].iter().copied(), modal.band_hz),
+    ))
+}
+
+/// The expected spectrum's `merged-pair` fit and the record's at the same peak: `s1` is the
+/// expected first singular value at the lines of the record's spectrum `sp` (0 outside the
+/// fitted band), `f1` the drawn first mode, `(below, above)` the band its drawn neighbours
+/// leave, `degrees` what a line weighs (None: `sp`'s segments).
+fn fit_expected(
+    sp: &SingularSpectrum,
+    s1: Vec<f64>,
+    f1: f64,
+    (below, above): (f64, f64),
+    degrees: Option<f64>,
+    c: &DetectionCriteria,
+) -> SpectrumBound {
     // The peak near the first mode, a local maximum (not a neighbour's rising skirt at the
     // window's edge), and its half-power width.
     let near: Vec<usize> = (0..s1.len())
@@ -265,14 +299,14 @@ fn bound(case: &Case, modal: &ModalResult, c: &DetectionCriteria) -> Result<Spec
         })
         .collect();
     let Some(&k_peak) = near.iter().max_by(|&&a, &&b| s1[a].total_cmp(&s1[b])) else {
-        return Ok(SpectrumBound::declined("no line near the first mode", 0.0));
+        return SpectrumBound::declined("no line near the first mode", 0.0);
     };
     let f_mode_hz = sp.freqs_hz[k_peak];
     if Some(&k_peak) == near.first() || Some(&k_peak) == near.last() {
-        return Ok(SpectrumBound::declined(
+        return SpectrumBound::declined(
             "no peak near the first mode (the spectrum rises to the window's edge)",
             f_mode_hz,
-        ));
+        );
     }
     let fit_lines: Vec<usize> = (0..s1.len()).filter(|&k| s1[k] > 0.0).collect();
     let half_power = |dir: i64| {
@@ -310,10 +344,11 @@ fn bound(case: &Case, modal: &ModalResult, c: &DetectionCriteria) -> Result<Spec
         effective_segments: sp.effective_segments,
     };
     // One station: the shapes' check is not the spectrum's (a TMD's pair has one shape).
-    let fit =
-        |s: &SingularSpectrum| fit_merged_pair(s, f_mode_hz, xi_mode, (below, above), 1, None, c);
+    let fit = |s: &SingularSpectrum| {
+        fit_merged_pair(s, f_mode_hz, xi_mode, (below, above), 1, degrees, c)
+    };
     let record_statistic = fit(sp).ok().map(|f| f.statistic);
-    Ok(match fit(&expected) {
+    match fit(&expected) {
         Ok(f) => SpectrumBound {
             statistic: Some(f.statistic),
             gain: Some(f.gain),
@@ -329,7 +364,100 @@ fn bound(case: &Case, modal: &ModalResult, c: &DetectionCriteria) -> Result<Spec
             record_over_expected,
             ..SpectrumBound::declined(d.text(), f_mode_hz)
         },
-    })
+    }
+}
+
+/// The `merged-pair` fit on the expected whole-record spectrum of a hammer `case`'s free
+/// decay, read at the lines of `modal`'s decay spectrum (the record's decision modes); None
+/// for a record that is not drawn as a hammer test. `clean`: the record's structure
+/// channels before the sensor (the solver's accelerations, m/s², at `fs_sim_hz`). Where it
+/// cannot be formed (the record not read as a free decay, no peak near f1, a model error),
+/// the bound says so in `declined`.
+pub fn expected_decay_bound(
+    case: &Case,
+    modal: &ModalResult,
+    clean: &[Vec<f64>],
+    fs_sim_hz: f64,
+    c: &DetectionCriteria,
+) -> Option<SpectrumBound> {
+    if case.family.excitation != "hammer" {
+        return None;
+    }
+    let Some(sp) = modal
+        .decay_spectrum
+        .as_ref()
+        .filter(|_| modal.excitation == Excitation::FreeDecay)
+    else {
+        return Some(SpectrumBound::declined(
+            "the record was not read as a free decay (the test fits another spectrum)",
+            0.0,
+        ));
+    };
+    Some(
+        decay_bound(case, modal, sp, clean, fs_sim_hz, c)
+            .unwrap_or_else(|e| SpectrumBound::declined(e.to_string(), 0.0)),
+    )
+}
+
+fn decay_bound(
+    case: &Case,
+    modal: &ModalResult,
+    sp: &SingularSpectrum,
+    clean: &[Vec<f64>],
+    fs_sim_hz: f64,
+    c: &DetectionCriteria,
+) -> Result<SpectrumBound> {
+    let (f1, (below, above)) = drawn_band(case, modal)?;
+    // The sensor without its noise and quantisation: its decimation and range alone.
+    let quiet = SensorModel {
+        noise_density_g_per_sqrt_hz: 0.0,
+        resolution_bits: 0,
+        ..case.sensor.clone()
+    };
+    let n = sp.nperseg;
+    let channels: Vec<Vec<f64>> = clean
+        .iter()
+        .map(|x| {
+            let y = quiet.measure(x, fs_sim_hz, 0)?;
+            let mean = y.iter().sum::<f64>() / y.len().max(1) as f64;
+            let y: Vec<f64> = y.iter().map(|v| v - mean).collect();
+            let y = if modal.decimation > 1 {
+                decimate(&y, modal.decimation)
+            } else {
+                y
+            };
+            if y.len() < n {
+                return Err(invalid(format!(
+                    "{}: the noise-free channel has {} samples, the decay spectrum {n}",
+                    case.id,
+                    y.len()
+                )));
+            }
+            Ok(y[y.len() - n..].to_vec())
+        })
+        .collect::<Result<_>>()?;
+    let views: Vec<&[f64]> = channels.iter().map(Vec::as_slice).collect();
+    let decay = free_decay_spectrum(&views, modal.fs_hz)?;
+    let noise = views.len() as f64 * case.sensor.noise_psd_m2_per_s4_per_hz();
+    let lo = below.max(f1 / c.merged_band_ratio / c.merged_structure_ratio);
+    let hi = above.min(f1 * c.merged_band_ratio * c.merged_structure_ratio);
+    let s1: Vec<f64> = decay.values[0]
+        .iter()
+        .zip(&sp.freqs_hz)
+        .map(|(v, f)| {
+            if (lo..=hi).contains(f) {
+                v + noise
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let degrees = if views.len() >= 2 {
+        c.merged_decay_degrees
+    } else {
+        1.0
+    };
+    Ok(fit_expected(sp, s1, f1, (below, above), Some(degrees), c))
 }
 
 #[cfg(test)]

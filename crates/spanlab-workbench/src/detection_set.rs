@@ -31,7 +31,7 @@ use spanlab_signal::SensorModel;
 use crate::analysis::{analyse, identify};
 use crate::analyze::{measured_run, run_identify};
 use crate::config::WorkspaceConfig;
-use crate::detectability::{SpectrumBound, expected_spectrum_bound};
+use crate::detectability::{SpectrumBound, expected_decay_bound, expected_spectrum_bound};
 use crate::error::{Result, invalid};
 use crate::sweep::{measure, measure_channels, simulate_channels};
 
@@ -215,8 +215,9 @@ pub struct Outcome {
     pub prior_f0_hz: Option<f64>,
     /// The decision's tests and what each said.
     pub evidence: Vec<Evidence>,
-    /// On an ambient record, the `merged-pair` test on its expected spectrum
-    /// ([`crate::detectability`]): what the spectrum's shape could tell at best.
+    /// On an ambient record or a hammer test, the `merged-pair` test on its expected
+    /// spectrum (the Welch average's, the free decay's whole-record DFT's;
+    /// [`crate::detectability`]): what the spectrum's shape could tell at best.
     pub spectrum_bound: Option<SpectrumBound>,
     /// The structure's response over the sensors' noise about its bare first mode, dB
     /// ([`response_over_noise_db`]; truth the detector does not see). None where no station
@@ -799,6 +800,16 @@ pub fn case_record(case: &Case) -> Result<spanlab_data::Record> {
 pub fn decide_case(cfg: &WorkspaceConfig, case: &Case) -> Result<Outcome> {
     let channels = simulate_channels(&case.scenario)?;
     let fs_sim_hz = 1.0 / case.scenario.time.dt_s;
+    // A hammer test's structure channels before the sensor, for its decay's bound.
+    let clean: Vec<Vec<f64>> = if case.family.excitation == "hammer" {
+        channels
+            .iter()
+            .filter(|c| c.on_structure())
+            .map(|c| c.samples.clone())
+            .collect()
+    } else {
+        Vec::new()
+    };
     let response_over_noise_db =
         response_over_noise_db(&channels, fs_sim_hz, &case.sensor, case.f1_hz);
     let record = measure_channels(&case.id, channels, fs_sim_hz, &case.labels(), &case.sensor)?;
@@ -816,10 +827,11 @@ pub fn decide_case(cfg: &WorkspaceConfig, case: &Case) -> Result<Outcome> {
     analyse(cfg, &mut run)?;
     identify(cfg, &mut run, false)?;
     let d = run.tmd.expect("identify sets the decision");
-    let spectrum_bound = match &run.decision_modes {
-        Some(modal) => expected_spectrum_bound(case, modal, &cfg.detection_criteria()),
-        None => None,
-    };
+    let criteria = cfg.detection_criteria();
+    let spectrum_bound = run.decision_modes.as_ref().and_then(|modal| {
+        expected_spectrum_bound(case, modal, &criteria)
+            .or_else(|| expected_decay_bound(case, modal, &clean, fs_sim_hz, &criteria))
+    });
     Ok(Outcome {
         id: case.id.clone(),
         family: case.family.clone(),
@@ -928,11 +940,13 @@ pub struct ReliabilityBin {
     pub observed: f64,
 }
 
-/// One row of the spectrum bound's table: ambient records of a family with 2–3 stations,
-/// split by whether the `merged-pair` statistic on their expected spectrum is positive
-/// ([`crate::detectability`]).
+/// One row of the spectrum bound's table: ambient records or hammer tests of a family with
+/// 2–3 stations, split by whether the `merged-pair` statistic on their expected spectrum is
+/// positive ([`crate::detectability`]).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct BoundRow {
+    /// `ambient` or `hammer`.
+    pub excitation: String,
     /// The TMD family (`bare` for none).
     pub family: String,
     /// Records.
@@ -974,7 +988,8 @@ pub struct DetectionReport {
     pub mass_ratio_median_abs_error: Option<f64>,
     /// Detected TMD records with estimates.
     pub estimated: usize,
-    /// The spectrum bound by TMD family (ambient records, 2–3 stations).
+    /// The spectrum bound by excitation (ambient records, then hammer tests) and TMD family,
+    /// 2–3 stations.
     pub spectrum_bound: Vec<BoundRow>,
 }
 
@@ -1117,18 +1132,22 @@ pub fn report(outcomes: &[Outcome], criteria: &DetectionCriteria) -> DetectionRe
                 .collect(),
         ),
         estimated: detected.len(),
-        spectrum_bound: TMD_FAMILIES
+        spectrum_bound: ["ambient", "hammer"]
             .iter()
-            .map(|t| {
+            .flat_map(|e| TMD_FAMILIES.iter().map(move |t| (*e, *t)))
+            .map(|(e, t)| {
                 let sel: Vec<(&Outcome, &SpectrumBound)> = outcomes
                     .iter()
-                    .filter(|o| o.family.tmd == *t && o.family.stations >= 2)
+                    .filter(|o| {
+                        o.family.excitation == e && o.family.tmd == t && o.family.stations >= 2
+                    })
                     .filter_map(|o| o.spectrum_bound.as_ref().map(|b| (o, b)))
                     .collect();
                 let (pos, neg): (Vec<_>, Vec<_>) = sel
                     .iter()
                     .partition(|(_, b)| b.statistic.is_some_and(|v| v > 0.0));
                 BoundRow {
+                    excitation: e.to_string(),
                     family: t.to_string(),
                     records: sel.len(),
                     positive: pos.len(),
