@@ -11,7 +11,8 @@ chi-squared with 3 degrees of freedom on a bare span and noncentral with noncent
 a TMD (Wilks). Neither holds exactly: neighbouring Hann cells correlate, which inflates the
 gain by a factor c, read here off the bare spans (the interquartile range of the record's
 statistic less the expected one, over chi2(3)/2's), and the single mode is the pair's limit
-of no TMD just outside its mass range. So the ideal test's power is given for
+of no TMD just outside its mass range (a hammer test's DFT has no Hann cells, and its
+bare spans' spread is under chi2(3)/2's, so c is 1 there). So the ideal test's power is given for
 noncentrality 2G/c, at 1 % false alarms and at the decision's own false-alarm rate on these
 bare spans; its mean over a family is the share that a test of the lone mode's spectrum
 could find there, at a perfectly identified mode.
@@ -68,9 +69,12 @@ def report(doc, path, excitation):
     if not records:
         return
     print(f"{excitation} records, 2-3 stations ({path}, calibration a = {a:.3f}, b = {b:.3f})")
+    quartiles = (
+        f"quartiles {q(0.25):.2f}, {q(0.5):.2f}, {q(0.75):.2f}" if excess else "no quartiles"
+    )
     print(
-        f"bare spans ({len(excess)} fitted): record's statistic less the expected, quartiles "
-        f"{q(0.25):.2f}, {q(0.5):.2f}, {q(0.75):.2f} (chi2(3)/2: {chi2.ppf(0.25, 3) / 2:.2f}, "
+        f"bare spans ({len(excess)} fitted): record's statistic less the expected, {quartiles} "
+        f"(chi2(3)/2: {chi2.ppf(0.25, 3) / 2:.2f}, "
         f"{chi2.ppf(0.5, 3) / 2:.2f}, {chi2.ppf(0.75, 3) / 2:.2f}): c = {c:.2f}; "
         f"the decision's false alarms {false_alarms} of {len(bare)} ({100 * fa_rate:.1f} %)"
     )

@@ -12,14 +12,27 @@ use spanlab_workbench::detection_set::{DetectionSetSpec, Outcome};
 /// (`weights`: ambient, hammer, crossing), drawn with `seed`: `n` with a TMD when `tmds`,
 /// else `n` bare.
 fn draw(weights: [f64; 3], seed: u64, tmds: bool, n: usize) -> Vec<Outcome> {
+    draw_with(weights, seed, tmds, n, |_, _| {})
+}
+
+/// [`draw`] with the spec's ranges and the configuration changed by `change` first.
+fn draw_with(
+    weights: [f64; 3],
+    seed: u64,
+    tmds: bool,
+    n: usize,
+    change: impl FnOnce(&mut DetectionSetSpec, &mut WorkspaceConfig),
+) -> Vec<Outcome> {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../datasets/tmd-detection.toml");
     let mut spec = DetectionSetSpec::read(&path).expect("spec");
+    let mut cfg = WorkspaceConfig::default();
     spec.seed = seed;
     let r = &mut spec.ranges;
     r.excitation_weights = weights;
     r.stations = vec![2, 3];
     r.tmd_fraction = if tmds { 1.0 } else { 0.0 };
-    spec.evaluate(&WorkspaceConfig::default(), n).expect("draw")
+    change(&mut spec, &mut cfg);
+    spec.evaluate(&cfg, n).expect("draw")
 }
 
 /// Ambient records (see [`draw`]).
@@ -166,5 +179,28 @@ fn the_expected_free_decay_predicts_the_records_spectrum_and_test() {
         "hammer tests: {seen}; {} bare fitted; ratios {outside} of {} outside 0.9-1.1",
         bare_pairs.len(),
         ratios.len()
+    );
+}
+
+#[test]
+fn the_expected_free_decay_follows_a_decimated_analysis() {
+    // Structures of 3-6 Hz analysed up to 15 Hz: the modal analysis decimates the 128 Hz
+    // records by 2 before SSI and the decay's spectrum, so the bound must cut and scale its
+    // noise-free decay at 64 Hz too (at the record's 128 Hz the decay's lines would come out
+    // half as strong, and most ratios near 2).
+    let outcomes = draw_with([0.0, 1.0, 0.0], 25, true, 40, |spec, cfg| {
+        spec.ranges.f1_hz = [3.0, 6.0];
+        cfg.analysis.f_max_hz = 15.0;
+    });
+    let ratios: Vec<f64> = outcomes
+        .iter()
+        .filter_map(|o| o.spectrum_bound.as_ref()?.record_over_expected)
+        .collect();
+    assert!(ratios.len() >= 20, "{ratios:?}");
+    let outside = ratios.iter().filter(|r| !(0.9..=1.1).contains(*r)).count();
+    eprintln!("decimated: {outside} of {} outside 0.9-1.1", ratios.len());
+    assert!(
+        outside <= ratios.len() / 10,
+        "{outside} outside 0.9-1.1: {ratios:?}"
     );
 }

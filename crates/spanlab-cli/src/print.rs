@@ -419,9 +419,9 @@ pub fn detection_set(
     );
     out!(
         "ambient records and hammer tests, 2-3 stations, by the merged-pair statistic on \
-         their expected spectrum (the Welch average's; the free decay's whole-record DFT's. \
-         > 0: the spectrum's shape shows the TMD; on record: the record's own statistic at \
-         that peak > 0):"
+         their expected spectrum (ambient: the Welch average; hammer: the free decay's \
+         whole-record DFT; > 0: the spectrum's shape shows the TMD; on record: the \
+         record's own statistic at that peak > 0):"
     );
     // One format for the header and the rows.
     macro_rules! bound_row {
@@ -440,7 +440,7 @@ pub fn detection_set(
         "correct",
         "median"
     );
-    for b in &rep.spectrum_bound {
+    for b in rep.spectrum_bound.iter().filter(|b| b.records > 0) {
         bound_row!(
             b.excitation,
             b.family,

@@ -437,7 +437,8 @@ fn decay_bound(
         })
         .collect::<Result<_>>()?;
     let views: Vec<&[f64]> = channels.iter().map(Vec::as_slice).collect();
-    let decay = free_decay_spectrum(&views, modal.fs_hz)?;
+    // At the rate the modal analysis decimated to (its `fs_hz` is the record's).
+    let decay = free_decay_spectrum(&views, modal.fs_hz / modal.decimation as f64)?;
     let noise = views.len() as f64 * case.sensor.noise_psd_m2_per_s4_per_hz();
     let lo = below.max(f1 / c.merged_band_ratio / c.merged_structure_ratio);
     let hi = above.min(f1 * c.merged_band_ratio * c.merged_structure_ratio);
