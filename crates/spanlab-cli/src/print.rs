@@ -644,11 +644,7 @@ pub fn modes(report: &spanlab_workbench::modes::ModesReport, as_json: bool) -> R
             r.record.source.display(),
             r.record.fs_hz,
             if res.decimation > 1 {
-                format!(
-                    " / {} = {:.2} Hz",
-                    res.decimation,
-                    r.record.fs_hz / res.decimation as f64
-                )
+                format!(" / {} = {:.2} Hz", res.decimation, res.analysis_fs_hz())
             } else {
                 String::new()
             },

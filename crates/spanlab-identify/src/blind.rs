@@ -583,6 +583,18 @@ impl DetectionCriteria {
         }
     }
 
+    /// What a line of a free decay's whole-record DFT weighs in the `merged-pair` test on a
+    /// record of `stations` stations (Gamma shape): `merged_decay_degrees` with two or more;
+    /// 1 with one, where the fit's shape check is not available and its lines weigh as the
+    /// noise floor's.
+    pub fn decay_line_degrees(&self, stations: usize) -> f64 {
+        if stations >= 2 {
+            self.merged_decay_degrees
+        } else {
+            1.0
+        }
+    }
+
     /// The calibration (a, b) of a record with `stations` stations.
     pub fn calibration(&self, stations: usize) -> (f64, f64) {
         if stations >= 2 {
@@ -1456,13 +1468,7 @@ fn merged_test(
     let f_hz = m.frequency_hz;
     let (below, above) =
         band_short_of_neighbours(f_hz, modes.iter().map(|u| u.frequency_hz), band_hz);
-    // With one station the fit's shape check is not available: its lines weigh as the
-    // noise floor's.
-    let degrees = (excitation == Excitation::FreeDecay).then_some(if stations >= 2 {
-        c.merged_decay_degrees
-    } else {
-        1.0
-    });
+    let degrees = (excitation == Excitation::FreeDecay).then(|| c.decay_line_degrees(stations));
     let xi = m.damping_ratio.unwrap_or(0.01);
     let fit = fit_merged_pair(s, f_hz, xi, (below, above), stations, degrees, c)?;
     Ok(MergedTest {

@@ -33,7 +33,8 @@ pub use error::ModalError;
 pub use fdd::{FddOptions, SingularSpectrum, free_decay_spectrum};
 pub use mac::{C64, mac, mac_matrix, mac_real, mpc, mpd_deg};
 pub use modes::{
-    Excitation, Method, ModalOptions, ModalResult, Mode, Spread, Timings, identify_modes,
+    Excitation, Method, ModalOptions, ModalResult, Mode, Spread, Timings, analysis_samples,
+    identify_modes,
 };
 pub use ssi::{OrderRange, SsiModel, SsiOptions, ssi_cov};
 pub use stabilisation::{ClusterOptions, Pole, PoleStatus, StabilityCriteria};

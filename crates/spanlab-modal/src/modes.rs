@@ -180,6 +180,11 @@ pub struct ModalResult {
 }
 
 impl ModalResult {
+    /// The rate the analysis ran at, Hz: the record's `fs_hz` over the `decimation`.
+    pub fn analysis_fs_hz(&self) -> f64 {
+        self.fs_hz / self.decimation.max(1) as f64
+    }
+
     /// The mode nearest `f_hz` in frequency (None when no modes were found).
     pub fn nearest(&self, f_hz: f64) -> Option<&Mode> {
         self.modes.iter().min_by(|a, b| {
@@ -274,6 +279,17 @@ pub fn check_channels(
         })
         .collect::<Result<Vec<f64>, ModalError>>()?;
     Ok((n, means))
+}
+
+/// A channel's samples as [`identify_modes`] analyses them: less `mean` (the channel's
+/// mean), decimated by `q` (`spanlab_signal::sensor::decimate`; 1: not decimated).
+pub fn analysis_samples(x: &[f64], mean: f64, q: usize) -> Vec<f64> {
+    let x: Vec<f64> = x.iter().map(|v| v - mean).collect();
+    if q > 1 {
+        spanlab_signal::sensor::decimate(&x, q)
+    } else {
+        x
+    }
 }
 
 /// Whether the windows' RMS from the loudest on falls as a free decay's does, though not yet
@@ -528,14 +544,7 @@ pub fn identify_modes(
     let data: Vec<Vec<f64>> = channels
         .par_iter()
         .zip(&means)
-        .map(|(c, &m)| {
-            let x: Vec<f64> = c.iter().map(|v| v - m).collect();
-            if q > 1 {
-                spanlab_signal::sensor::decimate(&x, q)
-            } else {
-                x
-            }
-        })
+        .map(|(c, &m)| analysis_samples(c, m, q))
         .collect();
     let views0: Vec<&[f64]> = data.iter().map(Vec::as_slice).collect();
     let (excitation, start) = decide_excitation(&views0, fs, o.excitation);

@@ -43,10 +43,12 @@ use rand_distr::{Distribution, StandardNormal};
 use serde::Serialize;
 use spanlab_identify::DetectionCriteria;
 use spanlab_identify::merged_pair::{band_short_of_neighbours, fit_merged_pair};
-use spanlab_modal::{Excitation, ModalResult, SingularSpectrum, free_decay_spectrum};
+use spanlab_modal::{
+    Excitation, ModalResult, SingularSpectrum, analysis_samples, free_decay_spectrum,
+};
 use spanlab_model::System;
 use spanlab_model::frf::{C64, ambient_acceleration_csd};
-use spanlab_signal::sensor::{SensorModel, decimate};
+use spanlab_signal::SensorModel;
 
 use crate::detection_set::Case;
 use crate::error::{Result, invalid};
@@ -218,7 +220,11 @@ fn bound(case: &Case, modal: &ModalResult, c: &DetectionCriteria) -> Result<Spec
         .map(|(_, place, _)| system.modes.phi_of("stations", place))
         .collect::<std::result::Result<_, _>>()?;
     let phis: Vec<&[f64]> = phis.iter().map(Vec::as_slice).collect();
-    let (f1, (below, above)) = drawn_band(case, modal)?;
+    let DrawnBand {
+        f1,
+        free: (below, above),
+        lines: (lo, hi),
+    } = drawn_band(case, modal, c)?;
     let sp = &modal.spectrum;
     let step_hz = sp.resolution_hz / KERNEL_STEPS_PER_CELL as f64;
     if !(step_hz.is_finite() && step_hz > 0.0 && sp.padding >= 1) {
@@ -227,8 +233,6 @@ fn bound(case: &Case, modal: &ModalResult, c: &DetectionCriteria) -> Result<Spec
             0.0,
         ));
     }
-    let lo = below.max(f1 / c.merged_band_ratio / c.merged_structure_ratio);
-    let hi = above.min(f1 * c.merged_band_ratio * c.merged_structure_ratio);
     let half = (KERNEL_HALF_WIDTH_CELLS * KERNEL_STEPS_PER_CELL) as i64;
     let j0 = (lo / step_hz).floor() as i64 - half;
     let j1 = (hi / step_hz).ceil() as i64 + half;
@@ -259,9 +263,20 @@ fn bound(case: &Case, modal: &ModalResult, c: &DetectionCriteria) -> Result<Spec
     Ok(fit_expected(sp, s1, f1, (below, above), None, c))
 }
 
-/// The drawn structure's first mode f1, Hz, and the band its other modes leave about it
-/// within `modal`'s band (the test cuts it at the identified ones).
-fn drawn_band(case: &Case, modal: &ModalResult) -> Result<(f64, (f64, f64))> {
+/// Where a bound fits, from the drawn structure, Hz.
+struct DrawnBand {
+    /// The first mode f1.
+    f1: f64,
+    /// The band its other modes leave about it within the modal analysis's band (the test
+    /// cuts it at the identified ones).
+    free: (f64, f64),
+    /// Within that, the lines the expected spectrum is formed at: wide enough for a fit
+    /// about any peak within `merged_structure_ratio` of f1.
+    lines: (f64, f64),
+}
+
+/// The [`DrawnBand`] of `case` in `modal`'s band.
+fn drawn_band(case: &Case, modal: &ModalResult, c: &DetectionCriteria) -> Result<DrawnBand> {
     let f_modes: Vec<f64> = case
         .scenario
         .structure
@@ -272,10 +287,14 @@ fn drawn_band(case: &Case, modal: &ModalResult) -> Result<(f64, (f64, f64))> {
     let f1 = *f_modes
         .first()
         .ok_or_else(|| invalid(format!("{}: the structure has no mode", case.id)))?;
-    Ok((
+    let (below, above) = band_short_of_neighbours(f1, f_modes[1..].iter().copied(), modal.band_hz);
+    let lo = below.max(f1 / c.merged_band_ratio / c.merged_structure_ratio);
+    let hi = above.min(f1 * c.merged_band_ratio * c.merged_structure_ratio);
+    Ok(DrawnBand {
         f1,
-        band_short_of_neighbours(f1, f_modes[1..].iter().copied(), modal.band_hz),
-    ))
+        free: (below, above),
+        lines: (lo, hi),
+    })
 }
 
 /// The expected spectrum's `merged-pair` fit and the record's at the same peak: `s1` is the
@@ -407,7 +426,11 @@ fn decay_bound(
     fs_sim_hz: f64,
     c: &DetectionCriteria,
 ) -> Result<SpectrumBound> {
-    let (f1, (below, above)) = drawn_band(case, modal)?;
+    let DrawnBand {
+        f1,
+        free: (below, above),
+        lines: (lo, hi),
+    } = drawn_band(case, modal, c)?;
     // The sensor without its noise and quantisation: its decimation and range alone.
     let quiet = SensorModel {
         noise_density_g_per_sqrt_hz: 0.0,
@@ -420,12 +443,7 @@ fn decay_bound(
         .map(|x| {
             let y = quiet.measure(x, fs_sim_hz, 0)?;
             let mean = y.iter().sum::<f64>() / y.len().max(1) as f64;
-            let y: Vec<f64> = y.iter().map(|v| v - mean).collect();
-            let y = if modal.decimation > 1 {
-                decimate(&y, modal.decimation)
-            } else {
-                y
-            };
+            let y = analysis_samples(&y, mean, modal.decimation);
             if y.len() < n {
                 return Err(invalid(format!(
                     "{}: the noise-free channel has {} samples, the decay spectrum {n}",
@@ -437,11 +455,8 @@ fn decay_bound(
         })
         .collect::<Result<_>>()?;
     let views: Vec<&[f64]> = channels.iter().map(Vec::as_slice).collect();
-    // At the rate the modal analysis decimated to (its `fs_hz` is the record's).
-    let decay = free_decay_spectrum(&views, modal.fs_hz / modal.decimation as f64)?;
+    let decay = free_decay_spectrum(&views, modal.analysis_fs_hz())?;
     let noise = views.len() as f64 * case.sensor.noise_psd_m2_per_s4_per_hz();
-    let lo = below.max(f1 / c.merged_band_ratio / c.merged_structure_ratio);
-    let hi = above.min(f1 * c.merged_band_ratio * c.merged_structure_ratio);
     let s1: Vec<f64> = decay.values[0]
         .iter()
         .zip(&sp.freqs_hz)
@@ -453,11 +468,7 @@ fn decay_bound(
             }
         })
         .collect();
-    let degrees = if views.len() >= 2 {
-        c.merged_decay_degrees
-    } else {
-        1.0
-    };
+    let degrees = c.decay_line_degrees(views.len());
     Ok(fit_expected(sp, s1, f1, (below, above), Some(degrees), c))
 }
 
